@@ -1,0 +1,40 @@
+# One-command setup: `make run` serves the web UI, `make test` runs every test
+# (C, Python, browser), `make bench` runs the benchmarks.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+GCS := $(VENV)/bin/gcs
+BUILD := build/firmware
+
+.PHONY: setup venv firmware run test test-c test-py bench clean
+
+setup: venv firmware
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@
+
+firmware:
+	cmake -S firmware -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
+	cmake --build $(BUILD) -j 2
+
+run: setup
+	$(GCS) serve
+
+test: setup test-c test-py
+
+test-c: firmware
+	ctest --test-dir $(BUILD) --output-on-failure
+
+test-py: venv
+	$(PY) -m pytest -q
+
+bench: setup
+	$(GCS) bench all
+
+clean:
+	rm -rf build $(VENV) .pytest_cache

@@ -1,0 +1,35 @@
+# Flight core (C11, no heap, float32) and its host unit tests.
+# Every source in src/ goes into the core library; every tests/test_*.c is a test
+# executable registered with ctest. The same sources build for Cortex-M4F (see
+# cmake/arm-none-eabi.cmake).
+cmake_minimum_required(VERSION 3.20)
+project(gcs_firmware C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+
+set(FC_WARNINGS -Wall -Wextra -Werror -Wshadow -Wdouble-promotion -Wfloat-conversion
+    -Wstrict-prototypes -Wmissing-prototypes -Wvla -Wundef)
+
+file(GLOB FC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+add_library(fc_core STATIC ${FC_CORE_SOURCES})
+target_include_directories(fc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(fc_core PRIVATE ${FC_WARNINGS})
+if(NOT CMAKE_CROSSCOMPILING)
+  target_link_libraries(fc_core PUBLIC m)
+endif()
+
+if(NOT CMAKE_CROSSCOMPILING)
+  enable_testing()
+  file(GLOB FC_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.c)
+  foreach(test_source ${FC_TESTS})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    add_executable(${test_name} ${test_source})
+    target_link_libraries(${test_name} PRIVATE fc_core m)
+    target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    target_compile_options(${test_name} PRIVATE -Wall -Wextra -Werror)
+    add_test(NAME ${test_name} COMMAND ${test_name}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  endforeach()
+endif()

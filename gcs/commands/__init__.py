@@ -1,0 +1,1 @@
+"""Subcommands of `gcs`, one module each; see `gcs.cli`."""

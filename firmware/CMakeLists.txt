@@ -33,3 +33,8 @@ if(NOT CMAKE_CROSSCOMPILING)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
   endforeach()
 endif()
+
+# The software-in-the-loop simulator (physics, sensors, MAVLink main) wraps the core.
+if(NOT CMAKE_CROSSCOMPILING AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sitl/CMakeLists.txt)
+  add_subdirectory(sitl)
+endif()

@@ -1,0 +1,119 @@
+/* The flight core behind a transport-free interface: feed sensor samples and commands
+ * in, call fc_core_tick at 1 kHz, read setpoints, motor commands and the estimate out.
+ * The SITL (firmware/sitl) and a board main wrap the same core; nothing here knows
+ * about radios, MAVLink, clocks or threads. No heap: the caller owns the fc_core.
+ *
+ * Conventions (ARCHITECTURE.md): SI units, ENU world (z up, gravity -g z), FLU body,
+ * Hamilton quaternions [w, x, y, z] body to world, vehicle time in uint64 us.
+ * Functions returning int give FC_OK (0) or a negative FC_ERR_* (fc_traj.h). */
+#ifndef FC_CORE_H
+#define FC_CORE_H
+
+#include <stdint.h>
+
+#include "fc_attpid.h"
+#include "fc_commander.h"
+#include "fc_ekf.h"
+#include "fc_flat.h"
+#include "fc_madgwick.h"
+#include "fc_params.h"
+#include "fc_power.h"
+#include "fc_se3.h"
+#include "fc_state.h"
+#include "fc_traj.h"
+
+/* Estimate as reported (e.g. as MAVLink ODOMETRY after the NED/FRD conversion). */
+typedef struct {
+    uint64_t t_us;
+    fc_vec3 pos, vel;     /* world ENU */
+    fc_quat q;            /* body to world */
+    fc_vec3 omega;        /* body rates (bias-corrected gyro) */
+    float pos_var[3];     /* covariance diagonal, m^2 */
+    float vel_var[3];     /* (m/s)^2 */
+    float att_var[3];     /* rad^2, body-frame attitude error */
+} fc_estimate;
+
+typedef struct {
+    const fc_params *params;
+    fc_traj_mem traj;
+    fc_commander commander;
+    fc_ekf ekf;
+    fc_madgwick ahrs;
+    fc_se3 se3;
+    fc_attpid attpid;
+    fc_flat flat;         /* flatness of the current setpoint */
+    fc_motors motors;
+    fc_state state;       /* what the controller used on the last tick */
+    fc_state truth;       /* injected true state (FC_ESTIMATOR_PERFECT) */
+    int use_truth;
+    /* Latest IMU sample, applied by the next tick's prediction. */
+    fc_vec3 imu_gyro, imu_acc;
+    uint64_t imu_t_us;
+    int imu_fresh;
+    uint64_t now_us;      /* time of the last tick */
+    uint32_t ticks;
+} fc_core;
+
+/* ---- lifetime ---- */
+/* params must outlive the core (the named sets do). The estimate starts at pos0 = 0. */
+void fc_core_init(fc_core *c, const fc_params *params);
+/* Sets the estimator's position (e.g. the known start pad) with its initial covariance. */
+void fc_core_set_initial_position(fc_core *c, fc_vec3 pos);
+
+/* ---- sensors (any combination, any rate; each sample carries its own time) ---- */
+/* IMU: gyro rad/s (body), accelerometer m/s^2 specific force (body; +g on z at rest). */
+void fc_core_feed_imu(fc_core *c, uint64_t t_us, fc_vec3 gyro, fc_vec3 acc);
+/* Motion-capture position (world), standard deviation sigma (m; <= 0: params). */
+int fc_core_feed_mocap(fc_core *c, uint64_t t_us, fc_vec3 pos, float sigma);
+/* UWB TOA range (m) to an anchor at a known world position (6.39). */
+int fc_core_feed_uwb_toa(fc_core *c, uint64_t t_us, fc_vec3 anchor, float range, float sigma);
+/* UWB TDOA (6.41): d = |p - anchor_b| - |p - anchor_a| (m). */
+int fc_core_feed_uwb_tdoa(fc_core *c, uint64_t t_us, fc_vec3 anchor_a, fc_vec3 anchor_b,
+                          float d, float sigma);
+/* Laser range (m) along body -z (6.53). Gated to 0 < h < params->laser_max. */
+int fc_core_feed_laser(fc_core *c, uint64_t t_us, float range);
+/* Optical flow: accumulated pixel counts dx, dy (sensor x, y = body x, y) over dt (s). */
+int fc_core_feed_flow(fc_core *c, uint64_t t_us, float dx_px, float dy_px, float dt);
+/* Perfect sensors: the true state (world pos/vel, body-to-world q, body rates). Used in
+ * place of the estimate when params->estimator is FC_ESTIMATOR_PERFECT or after
+ * fc_core_use_true_state(c, 1). */
+void fc_core_set_true_state(fc_core *c, const fc_state *truth);
+void fc_core_use_true_state(fc_core *c, int on);
+
+/* ---- commands ---- */
+int fc_core_arm(fc_core *c, uint64_t now_us);
+int fc_core_disarm(fc_core *c, uint64_t now_us);
+/* Climb `height` metres above the current position in `duration` s (<= 0: from
+ * params->land_speed). Only when armed. */
+int fc_core_takeoff(fc_core *c, uint64_t now_us, float height, float duration);
+/* Descend to the takeoff height (home z) in `duration` s (<= 0: params->land_speed). */
+int fc_core_land(fc_core *c, uint64_t now_us, float duration);
+/* Follow the defined trajectory from absolute vehicle time start_us (may be in the
+ * future: the vehicle hovers until then) with time scale `scale` (1 = as planned).
+ * Refused unless hovering/following and the trajectory is valid. */
+int fc_core_start_trajectory(fc_core *c, uint64_t now_us, uint64_t start_us, float scale);
+/* Motors off at once, latched until fc_core_disarm. */
+void fc_core_emergency_stop(fc_core *c, uint64_t now_us);
+/* The ground link is alive (any valid frame from the ground station). */
+void fc_core_heartbeat(fc_core *c, uint64_t now_us);
+
+/* ---- trajectory memory ---- */
+/* Writes pieces into the fixed memory at [offset, offset + count) (checked). */
+int fc_core_write_pieces(fc_core *c, uint32_t offset, const fc_piece *pieces, uint32_t count);
+/* Defines the trajectory as pieces [offset, offset + count): validates all of them. */
+int fc_core_define_trajectory(fc_core *c, uint32_t offset, uint32_t count);
+uint32_t fc_core_trajectory_capacity(void);
+
+/* ---- the 1 kHz step ---- */
+/* EKF prediction with the latest IMU sample, commander and setpoint, flatness,
+ * controller, saturations, power distribution. */
+void fc_core_tick(fc_core *c, uint64_t now_us);
+
+/* ---- outputs ---- */
+const fc_motors *fc_core_motors(const fc_core *c); /* omega[4] rad/s, pwm[4] 0..1 */
+void fc_core_estimate(const fc_core *c, fc_estimate *out);
+const fc_setpoint *fc_core_setpoint(const fc_core *c);
+fc_mode fc_core_mode(const fc_core *c);
+const char *fc_mode_name(fc_mode m);
+
+#endif

@@ -1,0 +1,91 @@
+/* Named parameter sets for the flight core. Every physical constant, gain and noise
+ * level the core uses lives here; code never carries literals of its own.
+ * Sources: /work/shared/reference/THESIS-INDEX.md ("Parameters the thesis gives"). */
+#ifndef FC_PARAMS_H
+#define FC_PARAMS_H
+
+#include <stdint.h>
+
+typedef enum { FC_ROTORS_X = 0, FC_ROTORS_PLUS = 1 } fc_rotor_config;
+typedef enum { FC_CONTROLLER_SE3 = 0, FC_CONTROLLER_PID = 1 } fc_controller_kind;
+/* EKF: the estimator fuses the sensors; PERFECT: the controller uses the state given to
+ * fc_core_set_true_state ("perfect sensors", for controller tests). */
+typedef enum { FC_ESTIMATOR_EKF = 0, FC_ESTIMATOR_PERFECT = 1 } fc_estimator_kind;
+
+/* Set-point weighted PID with conditional anti-windup, (B.1)-(B.3).
+ * ti <= 0 disables the integral part, td <= 0 the derivative part. */
+typedef struct {
+    float k, ti, td, n, gamma, beta, u_min, u_max;
+} fc_pid_gains;
+
+typedef struct {
+    const char *name;
+
+    /* Rigid body and rotors: (2.7)-(2.11), (A.2), (A.4), 4.2. */
+    float mass;          /* kg */
+    float gravity;       /* m/s^2, magnitude; world gravity is -gravity z */
+    float inertia[3];    /* kg m^2, diagonal of I_B (body principal axes) */
+    float arm;           /* m, centre to rotor axis */
+    float k_thrust;      /* N/(rad/s)^2 per rotor, f_i = k Omega_i^2 */
+    float b_torque;      /* N m/(rad/s)^2 per rotor, tau_Mi = b Omega_i^2 */
+    fc_rotor_config rotors;
+    float omega_min, omega_max; /* rad/s, S_Omega */
+    /* Duty cycle to total thrust of the four rotors, T(d) = c1 d + c2 d^2 (Table A.1). */
+    float pwm_c1, pwm_c2;
+
+    /* Saturations (5.2)-(5.3). */
+    float sat_eps;       /* epsilon in (0, 1/2) */
+    int sat_n;           /* n of sin^(2n)(alpha) */
+    float tau_max;       /* N m, |tau_i| <= tau_max (S_tau) */
+
+    /* Geometric SE(3) controller (5.13)-(5.21), diagonal gains, real-vehicle tuning 5.3. */
+    float se3_kp[3], se3_kv[3], se3_kr[3], se3_kw[3];
+
+    /* Tait-Bryan PID (5.4)-(5.5) and position loop (5.12), Table 5.1. */
+    fc_pid_gains pid_thrust, pid_torque, pid_x, pid_y;
+
+    /* Smoothing filter (3.37)-(3.40): order 5 (fixed), pole a, step h. */
+    float smooth_a, smooth_h;
+
+    /* Madgwick AHRS with gyro bias (6.5)-(6.14). */
+    float madgwick_beta, madgwick_zeta;
+
+    /* EKF process noise (continuous-time densities) and covariance bounds. */
+    float ekf_acc_noise;   /* m/s^2 / sqrt(Hz) */
+    float ekf_gyro_noise;  /* rad/s / sqrt(Hz) */
+    float ekf_p0_pos, ekf_p0_vel, ekf_p0_att; /* initial standard deviations */
+    float ekf_var_max_pos, ekf_var_max_vel, ekf_var_max_att; /* reset above these */
+    float ekf_var_min;     /* diagonal floor */
+
+    /* Sensors (6.4), (6.5). */
+    float uwb_sigma;       /* m, c*sigma of a TOA range */
+    float tdoa_sigma;      /* m, of a TDOA range difference */
+    float mocap_sigma;     /* m */
+    float laser_sigma, laser_alpha, laser_fov; /* m, -, rad (full cone angle) */
+    float laser_max;       /* m, gate 0 < h < laser_max */
+    float flow_sigma, flow_alpha;  /* px/s, - */
+    float flow_fov;        /* rad, full field of view of the flow sensor */
+    float flow_npix;       /* pixels across the field of view */
+    float flow_max;        /* px, gate 0 < |dn| < flow_max */
+
+    /* Commander. */
+    float takeoff_height_default; /* m */
+    float land_speed;      /* m/s */
+    float land_min_duration; /* s */
+    float landed_height;   /* m above the takeoff point counted as landed */
+    uint32_t link_timeout_us;      /* heartbeat silence before hover */
+    uint32_t link_land_timeout_us; /* further silence before landing */
+    uint32_t tick_us;      /* controller period, 1000 us (1 kHz) */
+
+    fc_controller_kind controller;
+    fc_estimator_kind estimator;
+} fc_params;
+
+/* Crazyflie 2.x: thesis values with the published inertia and b = 0.006 k. */
+const fc_params *fc_params_crazyflie2(void);
+/* The thesis's own set: as crazyflie2 but b = 1e-9 (A.4). */
+const fc_params *fc_params_thesis(void);
+/* By name ("crazyflie2", "thesis"); NULL when unknown. */
+const fc_params *fc_params_by_name(const char *name);
+
+#endif

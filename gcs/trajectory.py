@@ -1,0 +1,209 @@
+"""Piecewise-polynomial trajectories (the POLY7 upload unit) and the trajectory CSV
+of ARCHITECTURE.md.
+
+A trajectory is K pieces; piece k has a duration and, for each of x, y, z, yaw,
+D + 1 ascending coefficients in the time local to the piece (0 at its start), the
+layout of the Crazyflie's poly4d. Evaluation is vectorised over times.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gcs.errors import InputError
+
+AXES = ("x", "y", "z", "yaw")
+CSV_DEGREE = 7
+CSV_COLUMNS = ["duration"] + [f"{a}^{i}" for a in AXES for i in range(CSV_DEGREE + 1)]
+
+
+@dataclass
+class Trajectory:
+    durations: np.ndarray  # (K,)
+    coeffs: np.ndarray  # (K, 4, D + 1), ascending
+
+    def __post_init__(self):
+        self.durations = np.asarray(self.durations, dtype=float).reshape(-1)
+        self.coeffs = np.asarray(self.coeffs, dtype=float)
+        if self.coeffs.ndim != 3 or self.coeffs.shape[1] != 4:
+            raise ValueError(f"coeffs must have shape (K, 4, D+1), got {self.coeffs.shape}")
+        if self.coeffs.shape[0] != self.durations.size:
+            raise ValueError("one duration per piece is needed")
+        if self.durations.size == 0:
+            raise ValueError("a trajectory needs at least one piece")
+        if not np.all(np.isfinite(self.durations)) or np.any(self.durations <= 0):
+            raise ValueError("piece durations must be finite and > 0")
+        if not np.all(np.isfinite(self.coeffs)):
+            raise ValueError("coefficients must be finite")
+        self._starts = np.concatenate([[0.0], np.cumsum(self.durations)])
+
+    @property
+    def degree(self) -> int:
+        return self.coeffs.shape[2] - 1
+
+    @property
+    def pieces(self) -> int:
+        return self.durations.size
+
+    @property
+    def duration(self) -> float:
+        return float(self._starts[-1])
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Start time of each piece, and the end time last (K + 1 values)."""
+        return self._starts
+
+    def locate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(piece index, local time) of times, clamped to [0, duration]."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0, self.pieces - 1)
+        return idx, t - self._starts[idx]
+
+    def evaluate(self, t, derivatives: int = 4) -> np.ndarray:
+        """Values and time derivatives 0..`derivatives` at times t: shape
+        (derivatives + 1, N, 4), columns x, y, z, yaw. Times outside [0, duration] are
+        clamped, so the vehicle holds the end point."""
+        idx, tau = self.locate(np.atleast_1d(t))
+        n = self.degree + 1
+        c = self.coeffs[idx]  # (N, 4, n)
+        powers = tau[:, None] ** np.arange(n)[None, :]  # (N, n)
+        out = np.zeros((derivatives + 1, tau.size, 4))
+        j = np.arange(n)
+        for r in range(derivatives + 1):
+            if r >= n:
+                break
+            # d^r/dt^r t^j = j!/(j-r)! t^(j-r)
+            fall = np.array([math.perm(int(i), r) if i >= r else 0 for i in j], dtype=float)
+            shifted = np.zeros_like(powers)
+            shifted[:, r:] = powers[:, : n - r]
+            out[r] = np.einsum("nac,nc->na", c * fall, shifted)
+        return out
+
+    def shifted(self, offset: np.ndarray) -> "Trajectory":
+        """The same trajectory moved by a constant (x, y, z) offset."""
+        c = self.coeffs.copy()
+        c[:, :3, 0] += np.asarray(offset, dtype=float)[None, :]
+        return Trajectory(self.durations.copy(), c)
+
+
+def hermite_piece(start: np.ndarray, end: np.ndarray, duration: float) -> np.ndarray:
+    """Ascending coefficients of the polynomial of degree 2r - 1 that matches the
+    derivatives 0..r-1 given at both ends (start, end: (r, axes)). Shape (axes, 2r)."""
+    start = np.asarray(start, dtype=float)
+    end = np.asarray(end, dtype=float)
+    r = start.shape[0]
+    n = 2 * r
+    A = np.zeros((n, n))
+    for d in range(r):
+        for j in range(d, n):
+            coef = math.perm(j, d)
+            A[d, j] = coef * (0.0**(j - d) if j > d else 1.0)
+            A[r + d, j] = coef * duration ** (j - d)
+    rhs = np.vstack([start, end])
+    return np.linalg.solve(A, rhs).T
+
+
+def from_function(f, times: np.ndarray, order: int = 4) -> Trajectory:
+    """Degree-7 pieces between `times` that match f's derivatives 0..3 at every knot,
+    so the result is continuous up to jerk. f(t) returns (order, 4) derivatives."""
+    times = np.asarray(times, dtype=float)
+    pieces = []
+    for t0, t1 in zip(times[:-1], times[1:]):
+        pieces.append(hermite_piece(f(t0)[:order], f(t1)[:order], t1 - t0))
+    return Trajectory(np.diff(times), np.array(pieces))
+
+
+# --- CSV ------------------------------------------------------------------------
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def read_csv(path: "str | os.PathLike") -> Trajectory:
+    """Read the trajectory CSV in any dialect of the contract: the canonical header,
+    `Duration` capitalised, a `# ` before the header, a trailing comma, or no header.
+    Errors name the file and the line."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
+    rows = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        cells = [c.strip() for c in line.lstrip("#").strip().split(",")]
+        if cells and cells[-1] == "":
+            cells = cells[:-1]  # trailing comma
+        if not rows and not all(_is_number(c) for c in cells):
+            names = [c.lower() for c in cells]
+            if names and names[0] == "duration" and len(names) == len(CSV_COLUMNS):
+                continue  # header
+            raise InputError(
+                f"{path}: line {lineno}: expected a header 'duration,x^0,...' with "
+                f"{len(CSV_COLUMNS)} columns or {len(CSV_COLUMNS)} numbers"
+            )
+        if line.startswith("#"):
+            continue  # a comment after the data started
+        if len(cells) != len(CSV_COLUMNS):
+            raise InputError(f"{path}: line {lineno}: expected {len(CSV_COLUMNS)} numbers, got {len(cells)}")
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            bad = next(c for c in cells if not _is_number(c))
+            raise InputError(f"{path}: line {lineno}: {bad!r} is not a number") from None
+        if not all(math.isfinite(v) for v in values):
+            raise InputError(f"{path}: line {lineno}: values must be finite")
+        if values[0] <= 0:
+            raise InputError(f"{path}: line {lineno}: duration must be > 0, got {values[0]}")
+        rows.append(values)
+    if not rows:
+        raise InputError(f"{path}: no trajectory pieces")
+    data = np.array(rows)
+    return Trajectory(data[:, 0], data[:, 1:].reshape(-1, 4, CSV_DEGREE + 1))
+
+
+def write_atomic(path: "str | os.PathLike", text: str) -> None:
+    """Write a text file atomically: a temporary file in the same folder, then rename,
+    so a reader sees the old file or the new one, never half of one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def to_csv_text(traj: Trajectory) -> str:
+    if traj.degree > CSV_DEGREE:
+        raise ValueError(f"the CSV holds degree <= {CSV_DEGREE}, got {traj.degree}")
+    c = np.zeros((traj.pieces, 4, CSV_DEGREE + 1))
+    c[:, :, : traj.degree + 1] = traj.coeffs
+    lines = [",".join(CSV_COLUMNS)]
+    for d, row in zip(traj.durations, c.reshape(traj.pieces, -1)):
+        lines.append(",".join(repr(float(v)) for v in [d, *row]))
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: "str | os.PathLike", traj: Trajectory) -> None:
+    """Write the canonical dialect (header spelled out), atomically."""
+    write_atomic(path, to_csv_text(traj))

@@ -99,21 +99,31 @@ def tait_bryan(x0, u0, params, drag=True, theta_feasible=None, eps=0.1, h=1e-7):
 
 def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """[B, AB, ..., A^(n-1) B], (2.53)."""
-    n = A.shape[0]
+    n = A.shape[-1]
     blocks = [B]
     for _ in range(n - 1):
         blocks.append(A @ blocks[-1])
-    return np.hstack(blocks)
+    return np.concatenate(blocks, axis=-1)
 
 
-def controllability_rank(A: np.ndarray, B: np.ndarray, rtol: float = 1e-9) -> int:
-    """Numerical rank of (2.53). The blocks differ by many orders of magnitude (1/I is
-    about 6e4), so each row and column is scaled to unit norm first and singular
-    values below rtol * the largest count as zero."""
+def controllability_rank(A: np.ndarray, B: np.ndarray, criterion: str = "raw", rtol: float = 1e-8) -> np.ndarray:
+    """Numerical rank of (2.53), batched over leading axes.
+
+    criterion "raw": singular values above max(rows, cols) * eps * sigma_max of the
+    matrix as it is, the default of numpy's matrix_rank and of Matlab's rank(), which
+    the thesis's experiment (2.54) presumably used. The blocks differ by many orders of
+    magnitude (1/I is about 6e4), so this rank also drops where the matrix is merely
+    badly conditioned, which is what (2.54) measures.
+    criterion "equilibrated": rows and columns scaled to unit norm first (which leaves
+    the exact rank unchanged), then singular values above rtol * sigma_max."""
     C = controllability_matrix(A, B)
-    row = np.linalg.norm(C, axis=1, keepdims=True)
-    C = C / np.where(row > 0, row, 1.0)
-    col = np.linalg.norm(C, axis=0, keepdims=True)
-    C = C / np.where(col > 0, col, 1.0)
+    if criterion == "equilibrated":
+        C = C / np.maximum(np.linalg.norm(C, axis=-1, keepdims=True), 1e-300)
+        C = C / np.maximum(np.linalg.norm(C, axis=-2, keepdims=True), 1e-300)
+        tol = rtol
+    elif criterion == "raw":
+        tol = max(C.shape[-2:]) * np.finfo(float).eps
+    else:
+        raise ValueError(f"unknown rank criterion {criterion!r} (raw, equilibrated)")
     s = np.linalg.svd(C, compute_uv=False)
-    return int(np.sum(s > rtol * s[0])) if s.size else 0
+    return np.sum(s > tol * s[..., :1], axis=-1)

@@ -53,20 +53,21 @@ def coriolis_matrix(eta: np.ndarray, eta_dot: np.ndarray, params) -> np.ndarray:
     tests check against finite differences)."""
     p = get_params(params)
     I11, I22, I33 = p.inertia_diag
-    phi, theta, _ = eta
-    dphi, dtheta, dpsi = eta_dot
+    eta, eta_dot = np.asarray(eta, dtype=float), np.asarray(eta_dot, dtype=float)
+    phi, theta = eta[..., 0], eta[..., 1]
+    dphi, dtheta, dpsi = eta_dot[..., 0], eta_dot[..., 1], eta_dot[..., 2]
     cf, sf, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
-    c = np.zeros((3, 3))
-    c[0, 1] = (I22 - I33) * (dtheta * cf * sf + dpsi * ct * (sf**2 - cf**2)) - I11 * dpsi * ct
-    c[0, 2] = (I33 - I22) * dpsi * cf * sf * ct**2
-    c[1, 0] = (I33 - I22) * (dtheta * cf * sf + dpsi * ct * (sf**2 - cf**2)) + I11 * dpsi * ct
-    c[1, 1] = (I33 - I22) * dphi * cf * sf
-    c[1, 2] = (-I11 * dpsi + I22 * dpsi * sf**2 + I33 * dpsi * cf**2) * st * ct
-    c[2, 0] = (I22 - I33) * dpsi * ct**2 * sf * cf - I11 * dtheta * ct
-    c[2, 1] = (I33 - I22) * (dtheta * cf * sf * st + dphi * ct * (sf**2 - cf**2)) + (
+    c = np.zeros(eta.shape[:-1] + (3, 3))
+    c[..., 0, 1] = (I22 - I33) * (dtheta * cf * sf + dpsi * ct * (sf**2 - cf**2)) - I11 * dpsi * ct
+    c[..., 0, 2] = (I33 - I22) * dpsi * cf * sf * ct**2
+    c[..., 1, 0] = (I33 - I22) * (dtheta * cf * sf + dpsi * ct * (sf**2 - cf**2)) + I11 * dpsi * ct
+    c[..., 1, 1] = (I33 - I22) * dphi * cf * sf
+    c[..., 1, 2] = (-I11 * dpsi + I22 * dpsi * sf**2 + I33 * dpsi * cf**2) * st * ct
+    c[..., 2, 0] = (I22 - I33) * dpsi * ct**2 * sf * cf - I11 * dtheta * ct
+    c[..., 2, 1] = (I33 - I22) * (dtheta * cf * sf * st + dphi * ct * (sf**2 - cf**2)) + (
         I11 - I22 * sf**2 - I33 * cf**2
     ) * dpsi * st * ct
-    c[2, 2] = (I22 - I33) * dphi * cf * sf * ct**2 + (I11 - I22 * sf**2 - I33 * cf**2) * dtheta * ct * st
+    c[..., 2, 2] = (I22 - I33) * dphi * cf * sf * ct**2 + (I11 - I22 * sf**2 - I33 * cf**2) * dtheta * ct * st
     return c
 
 
@@ -105,17 +106,28 @@ def tait_bryan_dynamics(
     |cos(theta)| <= eps, J and C are evaluated at theta_feasible."""
     p = get_params(params)
     x = np.asarray(x, dtype=float)
-    eta, eta_dot = x[TE], x[TR]
+    u = np.asarray(u, dtype=float)
+    eta, eta_dot = x[..., TE], x[..., TR]
     R = euler_to_matrix(eta)
     eta_J = eta
-    if theta_feasible is not None and abs(np.cos(eta[1])) <= eps:
-        eta_J = np.array([eta[0], theta_feasible, eta[2]])
+    if theta_feasible is not None:
+        guarded = np.abs(np.cos(eta[..., 1])) <= eps
+        theta_J = np.where(guarded, theta_feasible, eta[..., 1])
+        eta_J = np.stack([eta[..., 0], theta_J, eta[..., 2]], -1)
     W = euler_rate_matrix(eta_J)
-    J = W.T @ p.inertia @ W
+    WT = np.swapaxes(W, -1, -2)
+    J = WT @ p.inertia @ W
     C = coriolis_matrix(eta_J, eta_dot, p)
-    xdot = np.empty(12)
-    xdot[TP] = x[TV]
-    xdot[TV] = translational_acceleration(R, x[TV], u[0], p, drag)
-    xdot[TE] = eta_dot
-    xdot[TR] = np.linalg.solve(J, W.T @ np.asarray(u[1:4], float) - C @ eta_dot)
+    rhs = (WT @ u[..., 1:4, None])[..., 0] - (C @ eta_dot[..., None])[..., 0]
+    xdot = np.empty(np.broadcast_shapes(x.shape, u.shape[:-1] + (12,)))
+    xdot[..., TP] = x[..., TV]
+    v = x[..., TV]
+    acc = R[..., :, 2] * (u[..., :1] / p.mass)
+    acc[..., 2] -= p.gravity
+    if drag:
+        RT = np.swapaxes(R, -1, -2)
+        acc = acc - (R @ (p.drag @ (RT @ v[..., None])))[..., 0] / p.mass
+    xdot[..., TV] = acc
+    xdot[..., TE] = eta_dot
+    xdot[..., TR] = np.linalg.solve(J, rhs[..., None])[..., 0]
     return xdot

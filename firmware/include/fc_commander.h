@@ -32,6 +32,7 @@ typedef struct {
     uint64_t manoeuvre_start_us;
     fc_vec3 home;             /* position at arming (ground) */
     fc_player player;
+    fc_smooth hover_filter;   /* smooths the held point in HOVER */
     const fc_params *params;
 } fc_commander;
 

@@ -5,7 +5,7 @@
  *
  * Conventions (ARCHITECTURE.md): SI units, ENU world (z up, gravity -g z), FLU body,
  * Hamilton quaternions [w, x, y, z] body to world, vehicle time in uint64 us.
- * Functions returning int give FC_OK (0) or a negative FC_ERR_* (fc_traj.h). */
+ * Functions returning int give FC_OK (0) or a negative FC_ERR_* (fc_status.h). */
 #ifndef FC_CORE_H
 #define FC_CORE_H
 

@@ -12,6 +12,7 @@
 #include "fc_params.h"
 #include "fc_quat.h"
 #include "fc_state.h"
+#include "fc_status.h"
 #include "fc_vec3.h"
 
 #define FC_EKF_N 9
@@ -43,7 +44,7 @@ void fc_ekf_predict(fc_ekf *f, fc_vec3 gyro, fc_vec3 acc, uint64_t t_us);
  * variance r. Joseph form, enforced symmetry, bounds check. Returns FC_OK or
  * FC_ERR_INVALID (non-finite or non-positive innovation variance: skipped). */
 int fc_ekf_scalar_update(fc_ekf *f, float eps, const float H[FC_EKF_N], float r);
-/* Moves the attitude error into q and zeroes it (after each update). */
+/* The estimate as a rigid-body state (body rates: the last gyro sample). */
 void fc_ekf_state(const fc_ekf *f, fc_state *out);
 /* Diagonal of P for p, v, e. */
 void fc_ekf_variances(const fc_ekf *f, float var[FC_EKF_N]);
@@ -60,5 +61,10 @@ int fc_ekf_update_laser(fc_ekf *f, float range);
 /* Optical flow (6.58)-(6.59) with noise (6.65): pixel counts dx, dy over dt seconds,
  * gate 0 < |dn| < flow_max. Needs the height from the state. */
 int fc_ekf_update_flow(fc_ekf *f, float dx_px, float dy_px, float dt);
+
+/* Model predictions (for tests and diagnostics). Laser: h and dh/dz. Flow: the two
+ * counts over dt and their H rows. */
+float fc_ekf_laser_predict(const fc_ekf *f, float *dh_dz);
+void fc_ekf_flow_predict(const fc_ekf *f, float dt, float out[2], float H[2][FC_EKF_N]);
 
 #endif

@@ -19,6 +19,7 @@
 typedef struct {
     float ad[FC_SMOOTH_ORDER][FC_SMOOTH_ORDER]; /* (I - Ah/2)^-1 (I + Ah/2) */
     float bd[FC_SMOOTH_ORDER];                  /* (I - Ah/2)^-1 B h/2 */
+    float a;                                    /* pole, rad/s */
     float h;                                    /* s */
     uint32_t h_us;
     float x[4][FC_SMOOTH_ORDER]; /* per axis x, y, z, yaw: output and derivatives */

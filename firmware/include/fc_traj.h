@@ -15,6 +15,7 @@
 #include <stdint.h>
 
 #include "fc_state.h"
+#include "fc_status.h"
 
 #define FC_TRAJ_CAPACITY 64
 #define FC_PIECE_COEFFS 8
@@ -51,11 +52,6 @@ typedef struct {
     uint32_t total_us;
 } fc_traj_mem;
 
-/* Status codes shared by the core. */
-#define FC_OK 0
-#define FC_ERR_BOUNDS (-1)  /* index or count outside the buffer */
-#define FC_ERR_INVALID (-2) /* not finite, non-positive duration, unknown type */
-#define FC_ERR_STATE (-3)   /* not allowed in the current commander state */
 
 void fc_traj_init(fc_traj_mem *m);
 /* Copies `count` pieces into the buffer at `offset`. Each piece is checked (type,

@@ -1,0 +1,191 @@
+/* The flight core: wires the modules behind fc_core.h. */
+#include "fc_core.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "fc_sat.h"
+
+void fc_core_init(fc_core *c, const fc_params *params) {
+    memset(c, 0, sizeof(*c));
+    c->params = params;
+    fc_traj_init(&c->traj);
+    fc_commander_init(&c->commander, params);
+    fc_vec3 zero = {0.0f, 0.0f, 0.0f};
+    fc_ekf_init(&c->ekf, params, zero);
+    fc_madgwick_init(&c->ahrs, params->madgwick_beta, params->madgwick_zeta);
+    fc_se3_init(&c->se3);
+    fc_attpid_init(&c->attpid, params, (float)params->tick_us * 1.0e-6f);
+    fc_motors_zero(&c->motors);
+    c->state.q = fc_quat_identity();
+    c->truth.q = fc_quat_identity();
+    c->use_truth = params->estimator == FC_ESTIMATOR_PERFECT;
+}
+
+void fc_core_set_initial_position(fc_core *c, fc_vec3 pos) {
+    c->ekf.p = pos;
+    c->ekf.v = fc_vec3_make(0.0f, 0.0f, 0.0f);
+    fc_ekf_reset_covariance(&c->ekf);
+    c->ekf.resets--; /* not a fault */
+}
+
+void fc_core_feed_imu(fc_core *c, uint64_t t_us, fc_vec3 gyro, fc_vec3 acc) {
+    if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z) || !isfinite(acc.x) ||
+        !isfinite(acc.y) || !isfinite(acc.z)) {
+        return;
+    }
+    c->imu_gyro = gyro;
+    c->imu_acc = acc;
+    c->imu_t_us = t_us;
+    c->imu_fresh = 1;
+}
+
+int fc_core_feed_mocap(fc_core *c, uint64_t t_us, fc_vec3 pos, float sigma) {
+    (void)t_us;
+    return fc_ekf_update_position(&c->ekf, pos, sigma > 0.0f ? sigma : c->params->mocap_sigma);
+}
+
+int fc_core_feed_uwb_toa(fc_core *c, uint64_t t_us, fc_vec3 anchor, float range, float sigma) {
+    (void)t_us;
+    return fc_ekf_update_toa(&c->ekf, anchor, range, sigma > 0.0f ? sigma : c->params->uwb_sigma);
+}
+
+int fc_core_feed_uwb_tdoa(fc_core *c, uint64_t t_us, fc_vec3 anchor_a, fc_vec3 anchor_b, float d,
+                          float sigma) {
+    (void)t_us;
+    return fc_ekf_update_tdoa(&c->ekf, anchor_a, anchor_b, d,
+                              sigma > 0.0f ? sigma : c->params->tdoa_sigma);
+}
+
+int fc_core_feed_laser(fc_core *c, uint64_t t_us, float range) {
+    (void)t_us;
+    return fc_ekf_update_laser(&c->ekf, range);
+}
+
+int fc_core_feed_flow(fc_core *c, uint64_t t_us, float dx_px, float dy_px, float dt) {
+    (void)t_us;
+    return fc_ekf_update_flow(&c->ekf, dx_px, dy_px, dt);
+}
+
+void fc_core_set_true_state(fc_core *c, const fc_state *truth) { c->truth = *truth; }
+
+void fc_core_use_true_state(fc_core *c, int on) { c->use_truth = on != 0; }
+
+static fc_vec3 current_position(const fc_core *c) {
+    return c->use_truth ? c->truth.pos : c->ekf.p;
+}
+
+int fc_core_arm(fc_core *c, uint64_t now_us) {
+    return fc_commander_arm(&c->commander, &c->traj, current_position(c), now_us);
+}
+
+int fc_core_disarm(fc_core *c, uint64_t now_us) {
+    int rc = fc_commander_disarm(&c->commander, now_us);
+    if (rc == FC_OK) {
+        fc_motors_zero(&c->motors);
+    }
+    return rc;
+}
+
+int fc_core_takeoff(fc_core *c, uint64_t now_us, float height, float duration) {
+    int rc = fc_commander_takeoff(&c->commander, current_position(c), height, duration, now_us);
+    if (rc == FC_OK) {
+        fc_se3_init(&c->se3);
+        fc_attpid_reset(&c->attpid);
+    }
+    return rc;
+}
+
+int fc_core_land(fc_core *c, uint64_t now_us, float duration) {
+    return fc_commander_land(&c->commander, duration, now_us);
+}
+
+int fc_core_start_trajectory(fc_core *c, uint64_t now_us, uint64_t start_us, float scale) {
+    return fc_commander_start(&c->commander, &c->traj, start_us, scale, now_us);
+}
+
+void fc_core_emergency_stop(fc_core *c, uint64_t now_us) {
+    fc_commander_emergency(&c->commander, now_us);
+    fc_motors_zero(&c->motors);
+}
+
+void fc_core_heartbeat(fc_core *c, uint64_t now_us) { fc_commander_heartbeat(&c->commander, now_us); }
+
+int fc_core_write_pieces(fc_core *c, uint32_t offset, const fc_piece *pieces, uint32_t count) {
+    return fc_traj_write(&c->traj, offset, pieces, count);
+}
+
+int fc_core_define_trajectory(fc_core *c, uint32_t offset, uint32_t count) {
+    return fc_traj_define(&c->traj, offset, count);
+}
+
+uint32_t fc_core_trajectory_capacity(void) { return FC_TRAJ_CAPACITY; }
+
+void fc_core_tick(fc_core *c, uint64_t now_us) {
+    const fc_params *p = c->params;
+    c->now_us = now_us;
+    c->ticks++;
+    if (c->imu_fresh) {
+        fc_ekf_predict(&c->ekf, c->imu_gyro, c->imu_acc, c->imu_t_us);
+        fc_madgwick_update(&c->ahrs, c->imu_gyro, c->imu_acc, c->imu_t_us);
+        c->imu_fresh = 0;
+    }
+    if (c->use_truth) {
+        c->state = c->truth;
+    } else {
+        fc_ekf_state(&c->ekf, &c->state);
+        c->state.omega = fc_vec3_sub(c->imu_gyro, c->ahrs.bias);
+    }
+    fc_commander_update(&c->commander, &c->traj, c->state.pos, now_us);
+    if (!fc_commander_flying(&c->commander)) {
+        fc_motors_zero(&c->motors);
+        return;
+    }
+    const fc_setpoint *sp = &c->commander.sp;
+    fc_flatness(p, sp, &c->flat);
+    float thrust;
+    fc_vec3 torque;
+    if (p->controller == FC_CONTROLLER_PID) {
+        fc_attpid_update(&c->attpid, p, &c->state, sp, &c->flat, &thrust, &torque);
+    } else {
+        fc_se3_update(&c->se3, p, &c->state, sp, &c->flat, &thrust, &torque);
+    }
+    fc_vec3 zb = fc_quat_rotate(c->state.q, fc_vec3_make(0.0f, 0.0f, 1.0f));
+    thrust = fc_sat_thrust(p, thrust, zb); /* S_T, (5.3) */
+    torque = fc_sat_torque(p, torque);     /* S_tau */
+    fc_power_distribute(p, thrust, torque, &c->motors); /* (4.1), S_Omega */
+}
+
+const fc_motors *fc_core_motors(const fc_core *c) { return &c->motors; }
+
+void fc_core_estimate(const fc_core *c, fc_estimate *out) {
+    float var[FC_EKF_N];
+    fc_ekf_variances(&c->ekf, var);
+    out->t_us = c->use_truth ? c->now_us : c->ekf.t_us;
+    out->pos = c->state.pos;
+    out->vel = c->state.vel;
+    out->q = c->state.q;
+    out->omega = c->state.omega;
+    for (int i = 0; i < 3; i++) {
+        out->pos_var[i] = c->use_truth ? 0.0f : var[FC_EKF_P + i];
+        out->vel_var[i] = c->use_truth ? 0.0f : var[FC_EKF_V + i];
+        out->att_var[i] = c->use_truth ? 0.0f : var[FC_EKF_E + i];
+    }
+}
+
+const fc_setpoint *fc_core_setpoint(const fc_core *c) { return &c->commander.sp; }
+
+fc_mode fc_core_mode(const fc_core *c) { return c->commander.mode; }
+
+const char *fc_mode_name(fc_mode m) {
+    switch (m) {
+    case FC_MODE_IDLE: return "idle";
+    case FC_MODE_ARMED: return "armed";
+    case FC_MODE_TAKEOFF: return "takeoff";
+    case FC_MODE_HOVER: return "hover";
+    case FC_MODE_FOLLOW: return "follow";
+    case FC_MODE_LANDING: return "landing";
+    case FC_MODE_EMERGENCY: return "emergency";
+    }
+    return "unknown";
+}

@@ -1,0 +1,102 @@
+/* Named parameter sets. Sources (THESIS-INDEX.md, "Parameters the thesis gives"):
+ * mass (4.7)/(A.2); arm and b (A.4); k (A.2); rotor range 4.2/6.1; PWM map Table A.1;
+ * saturations and PID gains 5.2 simulation study and Table 5.1; SE(3) gains 5.3;
+ * smoothing filter (3.39)-(3.41); UWB 6.4 (c sigma); laser and flow 6.5.
+ * Inertia: published Crazyflie 2.0 identification (the thesis gives none). */
+#include "fc_params.h"
+
+#include <string.h>
+
+#define FC_PI 3.14159265358979f
+#define FC_DEG (FC_PI / 180.0f)
+
+/* Table 5.1: K, Ti, Td, N, gamma, beta, u_min, u_max ("-" = off: ti 0, +-1e9 bounds). */
+#define FC_PID_NO_LIMIT 1.0e9f
+
+static const fc_params crazyflie2 = {
+    .name = "crazyflie2",
+    .mass = 0.027f,
+    .gravity = 9.81f,
+    .inertia = {16.57e-6f, 16.66e-6f, 29.26e-6f},
+    .arm = 0.046f,
+    .k_thrust = 2.2e-8f,
+    .b_torque = 0.006f * 2.2e-8f, /* b/k = 0.006 m, published identification */
+    .rotors = FC_ROTORS_X,
+    .omega_min = 0.0f,
+    .omega_max = 2500.0f,
+    .pwm_c1 = 0.35f,
+    .pwm_c2 = 0.26f,
+    .sat_eps = 0.01f,
+    .sat_n = 1,
+    .tau_max = 0.1f,
+    .se3_kp = {0.2f, 0.2f, 0.2f},
+    .se3_kv = {0.08f, 0.08f, 0.08f},
+    .se3_kr = {0.06f, 0.06f, 0.06f},
+    .se3_kw = {0.00025f, 0.00025f, 0.00025f},
+    .pid_thrust = {10.0f, 0.0f, 5.0f, 100.0f, 1.0f, 1.0f, -FC_PID_NO_LIMIT, FC_PID_NO_LIMIT},
+    .pid_torque = {13.0f, 0.0f, 7.0f, 100.0f, 1.0f, 1.0f, -0.1f, 0.1f},
+    .pid_x = {0.20f, 100.0f, 0.24f, 10.0f, 1.0f, 1.0f, -10.0f, 10.0f},
+    .pid_y = {0.20f, 100.0f, 0.24f, 10.0f, 1.0f, 1.0f, -10.0f, 10.0f},
+    .smooth_a = 7.5f,
+    .smooth_h = 0.02f,
+    .madgwick_beta = 0.1f,
+    .madgwick_zeta = 0.004f,
+    .ekf_acc_noise = 0.5f,
+    .ekf_gyro_noise = 0.05f,
+    .ekf_p0_pos = 1.0f,
+    .ekf_p0_vel = 0.1f,
+    .ekf_p0_att = 0.05f,
+    .ekf_var_max_pos = 100.0f,
+    .ekf_var_max_vel = 100.0f,
+    .ekf_var_max_att = 10.0f,
+    .ekf_var_min = 1.0e-9f,
+    .uwb_sigma = 0.08f,
+    .tdoa_sigma = 0.08f,
+    .mocap_sigma = 0.005f,
+    .laser_sigma = 0.003f,
+    .laser_alpha = 3.0f,
+    .laser_fov = 25.0f * FC_DEG,
+    .laser_max = 2.0f,
+    .flow_sigma = 0.3f,
+    .flow_alpha = 5.0f / 3.0f,
+    .flow_fov = 42.0f * FC_DEG, /* PMW3901 sensor on the Flow deck */
+    .flow_npix = 30.0f,
+    .flow_max = 100.0f,
+    .takeoff_height_default = 1.0f,
+    .land_speed = 0.5f,
+    .land_min_duration = 1.0f,
+    .landed_height = 0.05f,
+    .link_timeout_us = 1000000u,
+    .link_land_timeout_us = 5000000u,
+    .tick_us = 1000u,
+    .controller = FC_CONTROLLER_SE3,
+    .estimator = FC_ESTIMATOR_EKF,
+};
+
+static fc_params thesis;
+static int thesis_ready;
+
+const fc_params *fc_params_crazyflie2(void) { return &crazyflie2; }
+
+const fc_params *fc_params_thesis(void) {
+    if (!thesis_ready) {
+        thesis = crazyflie2;
+        thesis.name = "thesis";
+        thesis.b_torque = 1.0e-9f; /* (A.4), rough string experiment */
+        thesis_ready = 1;
+    }
+    return &thesis;
+}
+
+const fc_params *fc_params_by_name(const char *name) {
+    if (name == 0) {
+        return 0;
+    }
+    if (strcmp(name, "crazyflie2") == 0) {
+        return fc_params_crazyflie2();
+    }
+    if (strcmp(name, "thesis") == 0) {
+        return fc_params_thesis();
+    }
+    return 0;
+}

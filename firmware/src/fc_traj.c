@@ -1,0 +1,235 @@
+/* Trajectory memory (fixed buffer, checked definitions) and piece evaluation:
+ * POLY7, cubic Bezier (3.42)-(3.43), sinusoid (3.44), HOLD. */
+#include "fc_traj.h"
+
+#include <math.h>
+#include <string.h>
+
+void fc_traj_init(fc_traj_mem *m) { memset(m, 0, sizeof(*m)); }
+
+static int setpoint_finite(const fc_setpoint *s) {
+    const float v[] = {s->pos.x,  s->pos.y,  s->pos.z,  s->vel.x,  s->vel.y,    s->vel.z,
+                       s->acc.x,  s->acc.y,  s->acc.z,  s->jerk.x, s->jerk.y,   s->jerk.z,
+                       s->snap.x, s->snap.y, s->snap.z, s->yaw,    s->yaw_rate, s->yaw_acc};
+    for (unsigned i = 0; i < sizeof(v) / sizeof(v[0]); i++) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int fc_piece_valid(const fc_piece *p) {
+    if (p == 0 || p->type > FC_PIECE_HOLD) {
+        return 0;
+    }
+    if (!isfinite(p->duration) || !(p->duration > 0.0f) || p->duration > FC_PIECE_MAX_DURATION) {
+        return 0;
+    }
+    /* Pieces shorter than the clock resolution cannot be played. */
+    if (p->duration < 1.0e-6f) {
+        return 0;
+    }
+    for (int a = 0; a < 4; a++) {
+        for (int k = 0; k < FC_PIECE_COEFFS; k++) {
+            if (!isfinite(p->c[a][k])) {
+                return 0;
+            }
+        }
+    }
+    /* Finite coefficients can still overflow float32 when evaluated: check the ends
+     * and the middle. */
+    fc_setpoint s;
+    const float ts[3] = {0.0f, 0.5f * p->duration, p->duration};
+    for (int i = 0; i < 3; i++) {
+        fc_piece_eval(p, ts[i], &s);
+        if (!setpoint_finite(&s)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int fc_traj_write(fc_traj_mem *m, uint32_t offset, const fc_piece *pieces, uint32_t count) {
+    if (pieces == 0 || count == 0 || offset >= FC_TRAJ_CAPACITY ||
+        count > FC_TRAJ_CAPACITY - offset) {
+        return FC_ERR_BOUNDS;
+    }
+    for (uint32_t i = 0; i < count; i++) {
+        if (!fc_piece_valid(&pieces[i])) {
+            return FC_ERR_INVALID;
+        }
+    }
+    if (m->status != FC_TRAJ_UNDEFINED && offset < (uint32_t)m->offset + m->count &&
+        (uint32_t)m->offset < offset + count) {
+        m->status = FC_TRAJ_UNDEFINED;
+        m->count = 0;
+    }
+    memcpy(&m->pieces[offset], pieces, count * sizeof(fc_piece));
+    return FC_OK;
+}
+
+static uint32_t duration_us(float d) { return (uint32_t)(d * 1.0e6f + 0.5f); }
+
+int fc_traj_define(fc_traj_mem *m, uint32_t offset, uint32_t count) {
+    if (count == 0 || offset >= FC_TRAJ_CAPACITY || count > FC_TRAJ_CAPACITY - offset) {
+        m->status = FC_TRAJ_INVALID;
+        m->count = 0;
+        return FC_ERR_BOUNDS;
+    }
+    uint32_t total = 0;
+    int hold = 0;
+    for (uint32_t i = 0; i < count; i++) {
+        const fc_piece *p = &m->pieces[offset + i];
+        if (!fc_piece_valid(p)) {
+            m->status = FC_TRAJ_INVALID;
+            m->count = 0;
+            return FC_ERR_INVALID;
+        }
+        uint32_t d = duration_us(p->duration);
+        if (d == 0 || d > FC_TRAJ_MAX_TOTAL_US - total) {
+            m->status = FC_TRAJ_INVALID;
+            m->count = 0;
+            return FC_ERR_INVALID;
+        }
+        total += d;
+        m->end_us[i] = total;
+        hold |= p->type == FC_PIECE_HOLD;
+    }
+    m->offset = (uint16_t)offset;
+    m->count = (uint16_t)count;
+    m->total_us = total;
+    m->has_hold = (uint8_t)hold;
+    m->status = FC_TRAJ_VALID;
+    return FC_OK;
+}
+
+const fc_piece *fc_traj_piece(const fc_traj_mem *m, int index) {
+    if (m->status != FC_TRAJ_VALID || index < 0 || index >= m->count) {
+        return 0;
+    }
+    return &m->pieces[m->offset + index];
+}
+
+int fc_traj_locate(const fc_traj_mem *m, uint64_t tau_us, int hint, float *t_local) {
+    if (m->status != FC_TRAJ_VALID || m->count == 0) {
+        return -1;
+    }
+    int n = m->count;
+    if (tau_us >= m->total_us) {
+        *t_local = m->pieces[m->offset + n - 1].duration;
+        return n - 1;
+    }
+    int i;
+    uint32_t tau = (uint32_t)tau_us;
+    uint32_t hint_start = (hint > 0 && hint < n) ? m->end_us[hint - 1] : 0;
+    if (hint >= 0 && hint < n && tau >= hint_start && tau < m->end_us[hint]) {
+        i = hint; /* sequential playback: usually still the same piece */
+    } else {
+        int lo = 0, hi = n - 1; /* first piece with end > tau */
+        while (lo < hi) {
+            int mid = (lo + hi) / 2;
+            if (m->end_us[mid] > tau) {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        i = lo;
+    }
+    uint32_t start = i > 0 ? m->end_us[i - 1] : 0;
+    float t = (float)(tau - start) * 1.0e-6f;
+    float d = m->pieces[m->offset + i].duration;
+    *t_local = t < d ? t : d;
+    return i;
+}
+
+/* Derivatives 0..nd of sum c[k] t^k, Horner on each derivative. */
+static void poly_derivs(const float c[FC_PIECE_COEFFS], float t, int nd, float out[5]) {
+    for (int d = 0; d <= nd; d++) {
+        float acc = 0.0f;
+        for (int k = FC_PIECE_COEFFS - 1; k >= d; k--) {
+            /* falling factorial k (k-1) ... (k-d+1) */
+            float f = 1.0f;
+            for (int j = 0; j < d; j++) {
+                f *= (float)(k - j);
+            }
+            acc = acc * t + f * c[k];
+        }
+        out[d] = acc;
+    }
+}
+
+/* (A + B t) sin(w (t0 + t) + phi) + C, derivatives 0..nd. */
+static void sinusoid_derivs(const float c[FC_PIECE_COEFFS], float t, int nd, float out[5]) {
+    float A = c[0], B = c[1], C = c[2], t0 = c[3], w = c[4], phi = c[5];
+    float th = w * (t0 + t) + phi;
+    float s = sinf(th), co = cosf(th);
+    float g = A + B * t;
+    /* sin(th + n pi/2) for n = 0..4 */
+    const float sn[5] = {s, co, -s, -co, s};
+    float wn = 1.0f, wprev = 0.0f; /* w^n and w^(n-1) (w^0 = 1 also for w = 0) */
+    for (int n = 0; n <= nd; n++) {
+        /* Leibniz: f^(n) = g w^n sin(th + n pi/2) + n B w^(n-1) sin(th + (n-1) pi/2) */
+        float v = g * wn * sn[n];
+        if (n >= 1) {
+            v += (float)n * B * wprev * sn[n - 1];
+        }
+        out[n] = v;
+        wprev = wn;
+        wn *= w;
+    }
+    out[0] += C;
+}
+
+void fc_piece_eval(const fc_piece *p, float t, fc_setpoint *out) {
+    float d[4][5];
+    memset(d, 0, sizeof(d));
+    float T = p->duration;
+    if (!(t > 0.0f)) {
+        t = 0.0f;
+    }
+    if (t > T) {
+        t = T;
+    }
+    switch (p->type) {
+    case FC_PIECE_POLY7:
+        for (int a = 0; a < 4; a++) {
+            poly_derivs(p->c[a], t, a < 3 ? 4 : 2, d[a]);
+        }
+        break;
+    case FC_PIECE_BEZIER3: {
+        /* To the power basis in s = t/T, then in t: a_k / T^k. */
+        float inv = 1.0f / T;
+        for (int a = 0; a < 4; a++) {
+            const float *b = p->c[a];
+            float c[FC_PIECE_COEFFS] = {0};
+            c[0] = b[0];
+            c[1] = 3.0f * (b[1] - b[0]) * inv;
+            c[2] = 3.0f * (b[0] - 2.0f * b[1] + b[2]) * inv * inv;
+            c[3] = (b[3] - 3.0f * b[2] + 3.0f * b[1] - b[0]) * inv * inv * inv;
+            poly_derivs(c, t, a < 3 ? 4 : 2, d[a]);
+        }
+        break;
+    }
+    case FC_PIECE_SINUSOID:
+        for (int a = 0; a < 4; a++) {
+            sinusoid_derivs(p->c[a], t, a < 3 ? 4 : 2, d[a]);
+        }
+        break;
+    case FC_PIECE_HOLD:
+    default:
+        for (int a = 0; a < 4; a++) {
+            d[a][0] = p->c[a][0];
+        }
+        break;
+    }
+    out->pos = fc_vec3_make(d[0][0], d[1][0], d[2][0]);
+    out->vel = fc_vec3_make(d[0][1], d[1][1], d[2][1]);
+    out->acc = fc_vec3_make(d[0][2], d[1][2], d[2][2]);
+    out->jerk = fc_vec3_make(d[0][3], d[1][3], d[2][3]);
+    out->snap = fc_vec3_make(d[0][4], d[1][4], d[2][4]);
+    out->yaw = d[3][0];
+    out->yaw_rate = d[3][1];
+    out->yaw_acc = d[3][2];
+}

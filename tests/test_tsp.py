@@ -1,0 +1,124 @@
+"""Job ordering solvers (thesis 3.2): exactness, priorities, fixed start, open routes,
+blocked edges and the repaired GA stopping rule (3.35). Seeded random instances."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from gcs.planning import tsp
+
+
+def brute_force(c, prio, closed):
+    n = len(c)
+    best = math.inf
+    for perm in itertools.permutations(range(1, n)):
+        if prio is not None and any(prio[a - 1] > prio[b - 1] for a, b in zip(perm, perm[1:])):
+            continue
+        t = (0,) + perm
+        cost = sum(c[t[i], t[i + 1]] for i in range(n - 1)) + (c[t[-1], 0] if closed else 0)
+        best = min(best, cost)
+    return best
+
+
+def route_cost(c, order, closed):
+    t = [0] + list(order)
+    return sum(c[a, b] for a, b in zip(t, t[1:])) + (c[t[-1], 0] if closed else 0.0)
+
+
+@pytest.mark.parametrize("closed", [True, False])
+@pytest.mark.parametrize("with_prio", [False, True])
+def test_held_karp_matches_brute_force(closed, with_prio):
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        p = rng.uniform(0, 10, (8, 3))  # 3D distances
+        c = tsp.euclidean_cost(p)
+        prio = list(rng.integers(1, 4, 7)) if with_prio else None
+        r = tsp.held_karp(c, prio, closed)
+        assert r.cost == pytest.approx(brute_force(c, prio, closed), rel=1e-12)
+        assert r.cost == pytest.approx(route_cost(c, r.order, closed), rel=1e-12)
+        assert sorted(r.order) == list(range(1, 8))
+        if prio:
+            assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, 8)})
+
+
+@pytest.mark.parametrize("solver", ["ils", "thesis-ga"])
+def test_heuristics_optimal_on_small_instances(solver):
+    rng = np.random.default_rng(11)
+    hits = 0
+    for k in range(10):
+        c = tsp.euclidean_cost(rng.uniform(1, 100, (10, 2)))
+        r = tsp.solve(c, solver=solver, seed=k)
+        assert r.cost == pytest.approx(route_cost(c, r.order, True))
+        hits += r.cost <= tsp.held_karp(c).cost * (1 + 1e-9)
+    assert hits == 10
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_ils_priorities_and_open_routes_match_exact(closed):
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        c = tsp.euclidean_cost(rng.uniform(0, 10, (13, 3)))
+        prio = list(rng.integers(1, 4, 12))
+        r = tsp.ils(c, prio, closed)
+        assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, 13)})
+        assert r.cost == pytest.approx(tsp.held_karp(c, prio, closed).cost, rel=1e-9)
+
+
+def test_ils_near_lkh_style_quality_on_200():
+    # against a long multi-seed run of itself is circular; use Held-Karp-free bound:
+    # the ILS tour must beat plain nearest neighbour + local search clearly and be
+    # class ordered with three classes
+    rng = np.random.default_rng(2)
+    c = tsp.euclidean_cost(rng.uniform(1, 100, (200, 2)))
+    prio = list(rng.integers(1, 4, 199))
+    r0 = tsp.ils(c, prio, iterations=0)
+    r = tsp.ils(c, prio)
+    assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, 200)})
+    assert r.cost < r0.cost * 0.97
+    assert sorted(r.order) == list(range(1, 200))
+
+
+def test_blocked_edges_infinite_cost():
+    # square 0-1-2-3; the diagonal and the edge 1-2 are blocked: the GA must avoid 1-2
+    p = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [2, 0.5]], float)
+    c = tsp.euclidean_cost(p)
+    c[1, 2] = c[2, 1] = np.inf
+    for solver in tsp.SOLVERS:
+        r = tsp.solve(c, solver=solver)
+        assert math.isfinite(r.cost)
+        t = [0] + r.order + [0]
+        assert {(1, 2), (2, 1)}.isdisjoint(zip(t, t[1:]))
+    c[1, :] = np.inf
+    c[:, 1] = np.inf
+    np.fill_diagonal(c, 0)
+    assert math.isinf(tsp.thesis_ga(c).cost)
+
+
+def test_printed_stopping_rule_stops_at_once_repaired_rule_runs():
+    # (3.35) as printed: iprev = floor(0.9 * 0) = 0, 1 - J/J = 0 < 0.1 -> stop at i = 0
+    hist = np.array([100.0, 90.0, 80.0])
+    i, eps_h, eps_d = 0, 0.9, 0.1
+    ip = math.floor(eps_h * i)
+    assert 1 - hist[i] / hist[ip] < eps_d  # the printed rule: stops before generation 1
+    # the repaired rule waits for a window of w_min generations
+    assert not tsp._ga_should_stop(hist, 0, 0.9, 0.1, 50)
+    long = np.linspace(1000, 500, 1000)
+    assert not tsp._ga_should_stop(long, 499, 0.9, 0.01, 50)  # still improving
+    flat = np.r_[np.linspace(1000, 500, 400), np.full(600, 500.0)]
+    assert tsp._ga_should_stop(flat, 600, 0.9, 0.01, 50)
+    rng = np.random.default_rng(1)
+    c = tsp.euclidean_cost(rng.uniform(1, 100, (20, 2)))
+    r = tsp.thesis_ga(c)
+    assert r.generations >= 50 / 0.1 - 10  # ran past the window, not stopped at once
+    assert r.cost <= tsp.ils(c).cost * 1.15
+
+
+def test_ga_population_groups_of_four_and_seeded():
+    rng = np.random.default_rng(9)
+    c = tsp.euclidean_cost(rng.uniform(1, 100, (7, 2)))  # 2N+60 = 72: a multiple of 4
+    a, b = tsp.thesis_ga(c, seed=4), tsp.thesis_ga(c, seed=4)
+    assert a.order == b.order
+    r = tsp.thesis_ga(c, pop_size=2 * 6 + 61)  # rounded up, still runs
+    assert sorted(r.order) == list(range(1, 7))

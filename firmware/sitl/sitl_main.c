@@ -1,0 +1,857 @@
+/* SITL main: one simulated vehicle = physics + sensors + the unchanged flight core,
+ * speaking MAVLink 2 over UDP on 127.0.0.1 only.
+ *
+ *   sitl --id N --remote-port P [--port P] [--sensors S] [--params NAME]
+ *        [--home X,Y,Z] [--seed K] [--key-file F] [--telemetry-hz H]
+ *        [--clock-offset-us T] [--lockstep [--clock-port P]] [--free-run S]
+ *
+ * Frames go to 127.0.0.1:remote-port (the bridge) and are read from --port (0: any
+ * free port). Every 1 ms tick: RK4 physics step, sensor samples, fc_core_tick, motor
+ * speeds back into the physics; telemetry every 1/H s in one datagram per tick.
+ *
+ * Time: the vehicle clock is uint64 us since boot plus --clock-offset-us.
+ *   wall clock (default): ticks paced by CLOCK_MONOTONIC; boot is the instant printed
+ *     as boot_monotonic_us on the READY line (so tests can map vehicle times to the
+ *     shared OS clock).
+ *   --lockstep: the simulation advances only when told: a datagram of 8 bytes (uint64
+ *     LE, simulated us since boot) on the clock port means "run until then"; the SITL
+ *     answers with the same 8 bytes when it is there. MAVLink frames are handled while
+ *     paused, stamped with the paused time.
+ *   --free-run S: lock-step without a master, S simulated seconds as fast as
+ *     possible, then exit (benchmarks).
+ * Prints one line "READY mav_port=.. clock_port=.. boot_monotonic_us=.." on stdout.
+ *
+ * Truth as ODOMETRY from component 25 (MAV_COMP_ID_USER1), estimate as ODOMETRY and
+ * setpoint as POSITION_TARGET_LOCAL_NED from component 1, all on the vehicle clock.
+ * Wire frames NED/FRD, converted only in sitl_frames.c. */
+#define _GNU_SOURCE
+#include <arpa/inet.h>
+#include <errno.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "fc_core.h"
+#include "gcs/mavlink.h"
+#include "sitl_frames.h"
+#include "sitl_physics.h"
+#include "sitl_sensors.h"
+#include "sitl_upload.h"
+
+#define COMP_AUTOPILOT 1
+#define COMP_TRUTH 25
+#define GROUND_MAX_SYSID 255
+#define OUTBUF 2048
+#define UDP_MAX 1400
+#define EMERGENCY_MAGIC 21196.0f
+
+typedef struct {
+    int id;
+    int remote_port, port, clock_port;
+    const char *sensors, *params, *key_file;
+    double home[3];
+    uint64_t seed;
+    double telemetry_hz;
+    uint64_t clock_offset_us;
+    int lockstep;
+    double free_run_s;
+} options;
+
+typedef struct {
+    options o;
+    const fc_params *params;
+    sitl_body_params bp;
+    sitl_body body;
+    sitl_sensors sens;
+    fc_core core;
+    sitl_upload upload;
+    double omega_cmd[4];
+    uint64_t sim_us; /* simulated time since boot */
+    uint64_t boot_mono_ns;
+    int mav_fd, clock_fd;
+    struct sockaddr_in remote, clock_peer;
+    int have_clock_peer;
+    uint64_t grant_us;
+    uint8_t out[OUTBUF];
+    size_t out_len;
+    mavlink_status_t *rx_status;
+    mavlink_message_t rx_msg;
+    mavlink_signing_t signing;
+    mavlink_signing_streams_t streams;
+    int signed_link;
+    fc_mode last_mode;
+    double flow_acc_dt;
+    uint32_t frames_rx, frames_bad, frames_tx;
+    uint64_t start_reported_us;
+    double energy_j;
+} sitl;
+
+static volatile sig_atomic_t g_stop;
+static void on_signal(int s) { (void)s; g_stop = 1; }
+
+static uint64_t mono_ns(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
+}
+
+static uint64_t vehicle_us(const sitl *s) { return s->sim_us + s->o.clock_offset_us; }
+
+/* The vehicle clock right now, in ns: between ticks in wall-clock mode (TIMESYNC wants
+ * the instant of reception, not the last tick), the paused time in lock-step. */
+static int64_t vehicle_now_ns(const sitl *s) {
+    if (s->o.lockstep || s->o.free_run_s > 0.0) {
+        return (int64_t)(vehicle_us(s) * 1000ull);
+    }
+    return (int64_t)(mono_ns() - s->boot_mono_ns + s->o.clock_offset_us * 1000ull);
+}
+
+static void usage(void) {
+    fprintf(stderr,
+            "usage: sitl --id N --remote-port P [--port P] [--sensors perfect|uwb-toa|uwb-tdoa|"
+            "mocap|flow-laser] [--params crazyflie2|thesis] [--home X,Y,Z] [--seed K]\n"
+            "            [--key-file F] [--telemetry-hz H] [--clock-offset-us T] [--lockstep "
+            "[--clock-port P]] [--free-run S]\n");
+}
+
+static int parse_args(options *o, int argc, char **argv) {
+    memset(o, 0, sizeof(*o));
+    o->id = 1;
+    o->sensors = "perfect";
+    o->params = "crazyflie2";
+    o->telemetry_hz = 50.0;
+    o->seed = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : 0;
+#define NEED()                                                                            \
+    do {                                                                                  \
+        if (!v) {                                                                         \
+            fprintf(stderr, "sitl: %s needs a value\n", a);                               \
+            return -1;                                                                    \
+        }                                                                                 \
+        i++;                                                                              \
+    } while (0)
+        if (!strcmp(a, "--id")) { NEED(); o->id = atoi(v); }
+        else if (!strcmp(a, "--remote-port")) { NEED(); o->remote_port = atoi(v); }
+        else if (!strcmp(a, "--port")) { NEED(); o->port = atoi(v); }
+        else if (!strcmp(a, "--clock-port")) { NEED(); o->clock_port = atoi(v); }
+        else if (!strcmp(a, "--sensors")) { NEED(); o->sensors = v; }
+        else if (!strcmp(a, "--params")) { NEED(); o->params = v; }
+        else if (!strcmp(a, "--key-file")) { NEED(); o->key_file = v; }
+        else if (!strcmp(a, "--seed")) { NEED(); o->seed = strtoull(v, 0, 10); }
+        else if (!strcmp(a, "--telemetry-hz")) { NEED(); o->telemetry_hz = atof(v); }
+        else if (!strcmp(a, "--clock-offset-us")) { NEED(); o->clock_offset_us = strtoull(v, 0, 10); }
+        else if (!strcmp(a, "--free-run")) { NEED(); o->free_run_s = atof(v); }
+        else if (!strcmp(a, "--lockstep")) { o->lockstep = 1; }
+        else if (!strcmp(a, "--home")) {
+            NEED();
+            if (sscanf(v, "%lf,%lf,%lf", &o->home[0], &o->home[1], &o->home[2]) != 3) {
+                fprintf(stderr, "sitl: --home wants X,Y,Z\n");
+                return -1;
+            }
+        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(); exit(0); }
+        else { fprintf(stderr, "sitl: unknown option %s\n", a); return -1; }
+#undef NEED
+    }
+    if (o->id < 1 || o->id > 250) { fprintf(stderr, "sitl: --id must be 1..250\n"); return -1; }
+    if (o->remote_port <= 0 && o->free_run_s <= 0.0) {
+        fprintf(stderr, "sitl: --remote-port is required\n");
+        return -1;
+    }
+    if (!(o->telemetry_hz > 0.0) || o->telemetry_hz > 1000.0) {
+        fprintf(stderr, "sitl: --telemetry-hz must be in (0, 1000]\n");
+        return -1;
+    }
+    return 0;
+}
+
+static int udp_bind_loopback(int port) {
+    int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    if (fd < 0) return -1;
+    struct sockaddr_in a;
+    memset(&a, 0, sizeof(a));
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons((uint16_t)port);
+    if (bind(fd, (struct sockaddr *)&a, sizeof(a)) != 0) {
+        close(fd);
+        return -1;
+    }
+    int buf = 1 << 20;
+    setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buf, sizeof(buf));
+    setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &buf, sizeof(buf));
+    return fd;
+}
+
+static int bound_port(int fd) {
+    struct sockaddr_in a;
+    socklen_t n = sizeof(a);
+    getsockname(fd, (struct sockaddr *)&a, &n);
+    return ntohs(a.sin_port);
+}
+
+/* ---- output ---- */
+
+static void flush_out(sitl *s) {
+    if (s->out_len == 0) return;
+    if (s->o.remote_port > 0) {
+        /* destination is always 127.0.0.1 (set once in main) */
+        sendto(s->mav_fd, s->out, s->out_len, MSG_DONTWAIT, (struct sockaddr *)&s->remote,
+               sizeof(s->remote));
+    }
+    s->out_len = 0;
+}
+
+static void send_msg(sitl *s, mavlink_message_t *m) {
+    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+    uint16_t n = mavlink_msg_to_send_buffer(buf, m);
+    if (s->out_len + n > UDP_MAX) flush_out(s);
+    memcpy(s->out + s->out_len, buf, n);
+    s->out_len += n;
+    s->frames_tx++;
+}
+
+static void statustext(sitl *s, uint8_t severity, const char *text) {
+    mavlink_message_t m;
+    mavlink_statustext_t st;
+    memset(&st, 0, sizeof(st));
+    st.severity = severity;
+    size_t n = strlen(text);
+    memcpy(st.text, text, n < sizeof(st.text) ? n : sizeof(st.text)); /* no NUL needed at 50 */
+    mavlink_msg_statustext_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &st);
+    send_msg(s, &m);
+}
+
+static void send_heartbeat(sitl *s) {
+    mavlink_message_t m;
+    fc_mode mode = fc_core_mode(&s->core);
+    mavlink_heartbeat_t hb;
+    memset(&hb, 0, sizeof(hb));
+    hb.type = MAV_TYPE_QUADROTOR;
+    hb.autopilot = MAV_AUTOPILOT_GENERIC;
+    hb.base_mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    if (mode != FC_MODE_IDLE && mode != FC_MODE_EMERGENCY) hb.base_mode |= MAV_MODE_FLAG_SAFETY_ARMED;
+    /* custom_mode: bits 0-7 fc_mode, bits 8-9 link-loss failsafe stage, bit 16 landed */
+    hb.custom_mode = (uint32_t)mode | ((uint32_t)s->core.commander.link_lost << 8) |
+                     ((uint32_t)(s->body.landed ? 1 : 0) << 16);
+    hb.system_status = mode == FC_MODE_EMERGENCY ? MAV_STATE_EMERGENCY
+                       : (mode == FC_MODE_IDLE || mode == FC_MODE_ARMED) ? MAV_STATE_STANDBY
+                                                                          : MAV_STATE_ACTIVE;
+    if (s->core.commander.link_lost) hb.system_status = MAV_STATE_CRITICAL;
+    mavlink_msg_heartbeat_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &hb);
+    send_msg(s, &m);
+}
+
+static void fill_cov(float cov[21], const float var[3], const float att[3]) {
+    /* upper triangle of 6x6 row-major: diagonal at 0, 6, 11, 15, 18, 20 */
+    static const int diag[6] = {0, 6, 11, 15, 18, 20};
+    for (int i = 0; i < 21; i++) cov[i] = 0.0f;
+    /* ENU -> NED swaps the x and y variances; body FLU -> FRD keeps them */
+    cov[diag[0]] = var[1];
+    cov[diag[1]] = var[0];
+    cov[diag[2]] = var[2];
+    for (int i = 0; i < 3; i++) cov[diag[3 + i]] = att ? att[i] : NAN;
+}
+
+static void send_odometry(sitl *s, uint8_t comp, uint64_t t_us, const float pos[3],
+                          const float vel[3], const float q[4], const float omega[3],
+                          const float pos_var[3], const float vel_var[3],
+                          const float att_var[3], uint8_t est_type) {
+    mavlink_message_t m;
+    mavlink_odometry_t od;
+    memset(&od, 0, sizeof(od));
+    float t[3];
+    od.time_usec = t_us;
+    sitl_enu_to_ned(pos, t);
+    od.x = t[0];
+    od.y = t[1];
+    od.z = t[2];
+    sitl_quat_enu_flu_to_ned_frd(q, od.q);
+    sitl_enu_to_ned(vel, t);
+    od.vx = t[0];
+    od.vy = t[1];
+    od.vz = t[2];
+    sitl_flu_to_frd(omega, t);
+    od.rollspeed = t[0];
+    od.pitchspeed = t[1];
+    od.yawspeed = t[2];
+    fill_cov(od.pose_covariance, pos_var, att_var);
+    fill_cov(od.velocity_covariance, vel_var, 0);
+    od.frame_id = MAV_FRAME_LOCAL_NED;
+    od.child_frame_id = MAV_FRAME_LOCAL_NED; /* twist: linear velocity in NED */
+    od.estimator_type = est_type;
+    od.reset_counter = (uint8_t)s->core.ekf.resets;
+    od.quality = 100;
+    mavlink_msg_odometry_encode_chan((uint8_t)s->o.id, comp, MAVLINK_COMM_0, &m, &od);
+    send_msg(s, &m);
+}
+
+static void v3(const fc_vec3 v, float o[3]) {
+    o[0] = v.x;
+    o[1] = v.y;
+    o[2] = v.z;
+}
+
+static void send_fast_telemetry(sitl *s) {
+    uint64_t t = vehicle_us(s);
+    fc_estimate e;
+    fc_core_estimate(&s->core, &e);
+    float pos[3], vel[3], q[4] = {e.q.w, e.q.x, e.q.y, e.q.z}, om[3];
+    v3(e.pos, pos);
+    v3(e.vel, vel);
+    v3(e.omega, om);
+    send_odometry(s, COMP_AUTOPILOT, t, pos, vel, q, om, e.pos_var, e.vel_var, e.att_var,
+                  MAV_ESTIMATOR_TYPE_AUTOPILOT);
+    /* truth from the simulator component */
+    const double *x = s->body.x;
+    float tp[3], tv[3], tq[4], tw[3];
+    for (int i = 0; i < 3; i++) {
+        tp[i] = (float)x[SITL_P + i];
+        tv[i] = (float)x[SITL_V + i];
+        tw[i] = (float)x[SITL_W + i];
+    }
+    for (int i = 0; i < 4; i++) tq[i] = (float)x[SITL_Q + i];
+    const float zero[3] = {0.0f, 0.0f, 0.0f};
+    send_odometry(s, COMP_TRUTH, t, tp, tv, tq, tw, zero, zero, zero, MAV_ESTIMATOR_TYPE_UNKNOWN);
+    /* setpoint */
+    const fc_setpoint *sp = fc_core_setpoint(&s->core);
+    mavlink_message_t m;
+    mavlink_position_target_local_ned_t pt;
+    memset(&pt, 0, sizeof(pt));
+    float a[3], b[3];
+    pt.time_boot_ms = (uint32_t)(t / 1000u);
+    v3(sp->pos, a);
+    sitl_enu_to_ned(a, b);
+    pt.x = b[0]; pt.y = b[1]; pt.z = b[2];
+    v3(sp->vel, a);
+    sitl_enu_to_ned(a, b);
+    pt.vx = b[0]; pt.vy = b[1]; pt.vz = b[2];
+    v3(sp->acc, a);
+    sitl_enu_to_ned(a, b);
+    pt.afx = b[0]; pt.afy = b[1]; pt.afz = b[2];
+    pt.yaw = sitl_yaw_enu_to_ned(sp->yaw);
+    pt.yaw_rate = -sp->yaw_rate;
+    pt.type_mask = 0;
+    pt.coordinate_frame = MAV_FRAME_LOCAL_NED;
+    mavlink_msg_position_target_local_ned_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT,
+                                                      MAVLINK_COMM_0, &m, &pt);
+    send_msg(s, &m);
+}
+
+static void send_slow_telemetry(sitl *s) {
+    uint64_t t = vehicle_us(s);
+    fc_estimate e;
+    fc_core_estimate(&s->core, &e);
+    mavlink_message_t m;
+    float a[3], b[3], q[4] = {e.q.w, e.q.x, e.q.y, e.q.z};
+    mavlink_attitude_quaternion_t aq;
+    memset(&aq, 0, sizeof(aq));
+    aq.time_boot_ms = (uint32_t)(t / 1000u);
+    float qn[4];
+    sitl_quat_enu_flu_to_ned_frd(q, qn);
+    aq.q1 = qn[0]; aq.q2 = qn[1]; aq.q3 = qn[2]; aq.q4 = qn[3];
+    v3(e.omega, a);
+    sitl_flu_to_frd(a, b);
+    aq.rollspeed = b[0]; aq.pitchspeed = b[1]; aq.yawspeed = b[2];
+    mavlink_msg_attitude_quaternion_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &aq);
+    send_msg(s, &m);
+    mavlink_local_position_ned_t lp;
+    memset(&lp, 0, sizeof(lp));
+    lp.time_boot_ms = aq.time_boot_ms;
+    v3(e.pos, a);
+    sitl_enu_to_ned(a, b);
+    lp.x = b[0]; lp.y = b[1]; lp.z = b[2];
+    v3(e.vel, a);
+    sitl_enu_to_ned(a, b);
+    lp.vx = b[0]; lp.vy = b[1]; lp.vz = b[2];
+    mavlink_msg_local_position_ned_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &lp);
+    send_msg(s, &m);
+}
+
+static void send_status(sitl *s) {
+    mavlink_message_t m;
+    fc_estimate e;
+    fc_core_estimate(&s->core, &e);
+    mavlink_estimator_status_t es;
+    memset(&es, 0, sizeof(es));
+    es.time_usec = vehicle_us(s);
+    es.pos_horiz_accuracy = sqrtf(e.pos_var[0] + e.pos_var[1]);
+    es.pos_vert_accuracy = sqrtf(e.pos_var[2]);
+    es.flags = ESTIMATOR_ATTITUDE | ESTIMATOR_VELOCITY_HORIZ | ESTIMATOR_VELOCITY_VERT |
+               ESTIMATOR_POS_HORIZ_REL | ESTIMATOR_POS_VERT_ABS;
+    mavlink_msg_estimator_status_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &es);
+    send_msg(s, &m);
+    /* a simple 250 mAh 1S battery: 4.2 V full, 3.0 V empty, linear in energy used */
+    const double capacity_j = 0.25 * 3.7 * 3600.0;
+    double frac = 1.0 - s->energy_j / capacity_j;
+    if (frac < 0.0) frac = 0.0;
+    uint16_t mv = (uint16_t)(3000.0 + 1200.0 * frac);
+    mavlink_sys_status_t ss;
+    memset(&ss, 0, sizeof(ss));
+    ss.voltage_battery = mv;
+    ss.current_battery = -1;
+    ss.battery_remaining = (int8_t)(100.0 * frac);
+    ss.drop_rate_comm = 0;
+    ss.errors_comm = (uint16_t)(s->frames_bad > 65535u ? 65535u : s->frames_bad);
+    mavlink_msg_sys_status_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &ss);
+    send_msg(s, &m);
+    mavlink_battery_status_t bs;
+    memset(&bs, 0, sizeof(bs));
+    bs.voltages[0] = mv;
+    for (int i = 1; i < 10; i++) bs.voltages[i] = UINT16_MAX;
+    bs.current_battery = -1;
+    bs.current_consumed = -1;
+    bs.energy_consumed = (int32_t)(s->energy_j / 100.0);
+    bs.temperature = INT16_MAX;
+    bs.battery_remaining = ss.battery_remaining;
+    bs.type = MAV_BATTERY_TYPE_LIPO;
+    mavlink_msg_battery_status_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &bs);
+    send_msg(s, &m);
+}
+
+/* ---- input ---- */
+
+static void command_ack(sitl *s, const mavlink_message_t *rx, uint16_t cmd, uint8_t result) {
+    mavlink_message_t m;
+    mavlink_command_ack_t a;
+    memset(&a, 0, sizeof(a));
+    a.command = cmd;
+    a.result = result;
+    a.target_system = rx->sysid;
+    a.target_component = rx->compid;
+    mavlink_msg_command_ack_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &a);
+    send_msg(s, &m);
+}
+
+static uint8_t result_of(int rc) {
+    if (rc == FC_OK) return MAV_RESULT_ACCEPTED;
+    if (rc == FC_ERR_STATE) return MAV_RESULT_TEMPORARILY_REJECTED;
+    return MAV_RESULT_DENIED;
+}
+
+static void handle_command(sitl *s, const mavlink_message_t *rx) {
+    mavlink_command_long_t c;
+    mavlink_msg_command_long_decode(rx, &c);
+    if (c.target_system != s->o.id && c.target_system != 0) return;
+    uint64_t now = vehicle_us(s);
+    int rc;
+    char text[50];
+    switch (c.command) {
+    case MAV_CMD_COMPONENT_ARM_DISARM:
+        if (c.param1 > 0.5f) {
+            rc = fc_core_arm(&s->core, now);
+        } else if (c.param2 == EMERGENCY_MAGIC) {
+            fc_core_emergency_stop(&s->core, now);
+            rc = FC_OK;
+            statustext(s, MAV_SEVERITY_CRITICAL, "emergency stop");
+        } else {
+            rc = fc_core_disarm(&s->core, now);
+        }
+        command_ack(s, rx, c.command, result_of(rc));
+        break;
+    case MAV_CMD_NAV_TAKEOFF:
+        rc = fc_core_takeoff(&s->core, now, c.param7 > 0.0f ? c.param7 : 0.0f, 0.0f);
+        command_ack(s, rx, c.command, result_of(rc));
+        break;
+    case MAV_CMD_NAV_LAND:
+        rc = fc_core_land(&s->core, now, 0.0f);
+        command_ack(s, rx, c.command, result_of(rc));
+        break;
+    case MAV_CMD_GCS_TRAJECTORY_START: {
+        if (c.param4 > 0.5f && (uint16_t)c.param4 != s->upload.done_id) {
+            command_ack(s, rx, c.command, MAV_RESULT_DENIED);
+            break;
+        }
+        uint64_t start = (uint64_t)c.param1 * 1000000ull + (uint64_t)c.param2;
+        float scale = c.param3 > 0.0f ? c.param3 : 1.0f;
+        rc = fc_core_start_trajectory(&s->core, now, start, scale);
+        command_ack(s, rx, c.command, result_of(rc));
+        if (rc == FC_OK) {
+            s->start_reported_us = start;
+            snprintf(text, sizeof(text), "start_us=%llu", (unsigned long long)start);
+            statustext(s, MAV_SEVERITY_INFO, text);
+        }
+        break;
+    }
+    default:
+        command_ack(s, rx, c.command, MAV_RESULT_UNSUPPORTED);
+        break;
+    }
+}
+
+static void send_upload_out(sitl *s, const mavlink_message_t *rx, const sitl_upload_out *o) {
+    mavlink_message_t m;
+    if (o->action == SITL_UP_REQUEST) {
+        mavlink_msg_trajectory_piece_request_pack_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0,
+                                                       &m, rx->sysid, rx->compid, o->upload_id, o->seq);
+        send_msg(s, &m);
+    } else if (o->action == SITL_UP_ACK) {
+        mavlink_msg_trajectory_upload_ack_pack_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m,
+                                                    rx->sysid, rx->compid, o->upload_id, o->result,
+                                                    o->count, o->crc32);
+        send_msg(s, &m);
+    }
+}
+
+static void handle_readback(sitl *s, const mavlink_message_t *rx, uint16_t seq) {
+    const fc_piece *p = sitl_upload_committed(&s->upload, &s->core, seq);
+    if (!p) return;
+    float coeffs[32];
+    for (int a = 0; a < 4; a++)
+        for (int i = 0; i < FC_PIECE_COEFFS; i++) coeffs[a * FC_PIECE_COEFFS + i] = p->c[a][i];
+    mavlink_message_t m;
+    mavlink_msg_trajectory_piece_pack_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m,
+                                           rx->sysid, rx->compid, 0, seq, s->upload.committed_count,
+                                           p->type, p->duration, coeffs);
+    send_msg(s, &m);
+}
+
+static void handle_frame(sitl *s, const mavlink_message_t *rx) {
+    s->frames_rx++;
+    if (rx->sysid == s->o.id) return; /* our own frames (loopback echo) */
+    fc_core_heartbeat(&s->core, vehicle_us(s)); /* any valid ground frame: link alive */
+    sitl_upload_out o;
+    switch (rx->msgid) {
+    case MAVLINK_MSG_ID_COMMAND_LONG:
+        handle_command(s, rx);
+        break;
+    case MAVLINK_MSG_ID_TIMESYNC: {
+        mavlink_timesync_t ts;
+        mavlink_msg_timesync_decode(rx, &ts);
+        if (ts.tc1 == 0) {
+            mavlink_message_t m;
+            mavlink_timesync_t r = {.tc1 = vehicle_now_ns(s), .ts1 = ts.ts1};
+            mavlink_msg_timesync_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &r);
+            send_msg(s, &m);
+            flush_out(s); /* answer at once: latency matters here */
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_TRAJECTORY_UPLOAD_START: {
+        mavlink_trajectory_upload_start_t u;
+        mavlink_msg_trajectory_upload_start_decode(rx, &u);
+        if (u.target_system != s->o.id) break;
+        sitl_upload_start(&s->upload, &s->core, u.upload_id, u.count, u.crc32, &o);
+        send_upload_out(s, rx, &o);
+        break;
+    }
+    case MAVLINK_MSG_ID_TRAJECTORY_PIECE: {
+        mavlink_trajectory_piece_t p;
+        mavlink_msg_trajectory_piece_decode(rx, &p);
+        if (p.target_system != s->o.id) break;
+        sitl_upload_piece(&s->upload, &s->core, p.upload_id, p.seq, p.piece_type, p.duration,
+                          p.coeffs, &o);
+        send_upload_out(s, rx, &o);
+        break;
+    }
+    case MAVLINK_MSG_ID_TRAJECTORY_PIECE_REQUEST: {
+        mavlink_trajectory_piece_request_t r;
+        mavlink_msg_trajectory_piece_request_decode(rx, &r);
+        if (r.target_system != s->o.id || r.upload_id != 0) break;
+        handle_readback(s, rx, r.seq);
+        break;
+    }
+    default:
+        break;
+    }
+}
+
+static void poll_mav(sitl *s) {
+    uint8_t buf[4096];
+    for (;;) {
+        struct sockaddr_in from;
+        socklen_t fl = sizeof(from);
+        ssize_t n = recvfrom(s->mav_fd, buf, sizeof(buf), MSG_DONTWAIT, (struct sockaddr *)&from, &fl);
+        if (n <= 0) break;
+        for (ssize_t i = 0; i < n; i++) {
+            uint8_t r = mavlink_frame_char(MAVLINK_COMM_0, buf[i], &s->rx_msg, s->rx_status);
+            if (r == MAVLINK_FRAMING_OK) {
+                handle_frame(s, &s->rx_msg);
+            } else if (r == MAVLINK_FRAMING_BAD_CRC || r == MAVLINK_FRAMING_BAD_SIGNATURE) {
+                s->frames_bad++;
+            }
+        }
+    }
+    flush_out(s);
+}
+
+/* ---- the 1 ms step ---- */
+
+static fc_vec3 fv(const double *d) { return fc_vec3_make((float)d[0], (float)d[1], (float)d[2]); }
+
+static void sense_and_feed(sitl *s, uint64_t t) {
+    sitl_sensors *se = &s->sens;
+    const uint64_t k = s->sim_us / 1000u; /* tick index */
+    double g[3], a[3];
+    sitl_sense_imu(se, &s->bp, &s->body, g, a);
+    fc_core_feed_imu(&s->core, t, fv(g), fv(a));
+    const double *x = s->body.x;
+    if (se->set == SITL_SENSORS_PERFECT) {
+        fc_state truth;
+        truth.pos = fv(x + SITL_P);
+        truth.vel = fv(x + SITL_V);
+        truth.q = (fc_quat){(float)x[SITL_Q], (float)x[SITL_Q + 1], (float)x[SITL_Q + 2],
+                            (float)x[SITL_Q + 3]};
+        truth.omega = fv(x + SITL_W);
+        fc_core_set_true_state(&s->core, &truth);
+        return;
+    }
+#define EVERY(hz) ((k % (uint64_t)(1000.0 / (hz) + 0.5)) == 0)
+    if (se->set == SITL_SENSORS_UWB_TOA && EVERY(se->uwb_hz)) {
+        int i;
+        double r = sitl_sense_toa(se, &s->body, &i);
+        fc_core_feed_uwb_toa(&s->core, t, fv(se->anchors[i]), (float)r, (float)se->uwb_sigma);
+    }
+    if (se->set == SITL_SENSORS_UWB_TDOA && EVERY(se->uwb_hz)) {
+        int i, j;
+        double d = sitl_sense_tdoa(se, &s->body, &i, &j);
+        fc_core_feed_uwb_tdoa(&s->core, t, fv(se->anchors[i]), fv(se->anchors[j]), (float)d,
+                              (float)se->tdoa_sigma);
+    }
+    if (se->set == SITL_SENSORS_MOCAP && EVERY(se->mocap_hz)) {
+        double p[3];
+        sitl_sense_mocap(se, &s->body, p);
+        fc_core_feed_mocap(&s->core, t, fv(p), (float)se->mocap_sigma);
+    }
+    if (se->set == SITL_SENSORS_FLOW_LASER) {
+        if (EVERY(se->laser_hz)) {
+            fc_core_feed_laser(&s->core, t, (float)sitl_sense_laser(se, &s->body));
+        }
+        if (EVERY(se->flow_hz)) {
+            double dn[2], dt = 1.0 / se->flow_hz;
+            if (sitl_sense_flow(se, &s->body, dt, dn)) {
+                fc_core_feed_flow(&s->core, t, (float)dn[0], (float)dn[1], (float)dt);
+            }
+        }
+    }
+#undef EVERY
+}
+
+static void step(sitl *s) {
+    const double dt = 1e-3;
+    sitl_body_step(&s->bp, &s->body, s->omega_cmd, dt);
+    s->sim_us += 1000u;
+    uint64_t t = vehicle_us(s);
+    sense_and_feed(s, t);
+    fc_core_tick(&s->core, t);
+    const fc_motors *mo = fc_core_motors(&s->core);
+    double power = 0.0;
+    for (int i = 0; i < 4; i++) {
+        s->omega_cmd[i] = (double)mo->omega[i];
+        double w = s->body.x[SITL_R + i];
+        power += s->bp.b * w * w * w; /* aerodynamic power, rotor drag torque times speed */
+    }
+    s->energy_j += power * dt / 0.5; /* 50 % motor efficiency */
+    uint64_t k = s->sim_us / 1000u;
+    uint64_t fast = (uint64_t)(1000.0 / s->o.telemetry_hz + 0.5);
+    if (fast < 1) fast = 1;
+    fc_mode mode = fc_core_mode(&s->core);
+    if (k % fast == 0) send_fast_telemetry(s);
+    if (k % (fast * 5) == 0) send_slow_telemetry(s);
+    if (k % 200 == 0) send_status(s);
+    if (k % 500 == 0 || mode != s->last_mode) send_heartbeat(s);
+    if (mode != s->last_mode) {
+        char text[50];
+        snprintf(text, sizeof(text), "mode %s", fc_mode_name(mode));
+        statustext(s, MAV_SEVERITY_INFO, text);
+        s->last_mode = mode;
+    }
+    flush_out(s);
+}
+
+/* ---- setup ---- */
+
+static int hexval(int c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+static bool accept_unsigned(const mavlink_status_t *status, uint32_t msgid) {
+    (void)status;
+    (void)msgid;
+    return false; /* with a key set, every frame must be signed */
+}
+
+static int setup_signing(sitl *s) {
+    FILE *f = fopen(s->o.key_file, "r");
+    if (!f) {
+        fprintf(stderr, "sitl: cannot read key file %s\n", s->o.key_file);
+        return -1;
+    }
+    char text[256];
+    size_t n = fread(text, 1, sizeof(text) - 1, f);
+    fclose(f);
+    text[n] = 0;
+    int k = 0;
+    for (size_t i = 0; i < n && k < 64; i++) {
+        if (hexval(text[i]) >= 0) {
+            int v = hexval(text[i]);
+            if (k % 2 == 0) s->signing.secret_key[k / 2] = (uint8_t)(v << 4);
+            else s->signing.secret_key[k / 2] |= (uint8_t)v;
+            k++;
+        } else if (text[i] != '\n' && text[i] != '\r' && text[i] != ' ') {
+            break;
+        }
+    }
+    if (k != 64) {
+        fprintf(stderr, "sitl: key file %s must hold 64 hex digits\n", s->o.key_file);
+        return -1;
+    }
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    /* MAVLink signing timestamp: 10 us units since 2015-01-01 00:00:00 UTC */
+    uint64_t unix_us = (uint64_t)ts.tv_sec * 1000000ull + (uint64_t)ts.tv_nsec / 1000u;
+    s->signing.timestamp = (unix_us - 1420070400ull * 1000000ull) / 10u;
+    s->signing.link_id = 0;
+    s->signing.flags = MAVLINK_SIGNING_FLAG_SIGN_OUTGOING;
+    s->signing.accept_unsigned_callback = accept_unsigned;
+    s->rx_status->signing = &s->signing;
+    s->rx_status->signing_streams = &s->streams;
+    s->signed_link = 1;
+    return 0;
+}
+
+static sitl g_sitl; /* static storage: the core and staging buffers are large */
+
+int main(int argc, char **argv) {
+    sitl *s = &g_sitl;
+    if (parse_args(&s->o, argc, argv) != 0) {
+        usage();
+        return 2;
+    }
+    prctl(PR_SET_PDEATHSIG, SIGTERM); /* never outlive the launcher */
+    signal(SIGTERM, on_signal);
+    signal(SIGINT, on_signal);
+    s->params = fc_params_by_name(s->o.params);
+    if (!s->params) {
+        fprintf(stderr, "sitl: unknown --params %s\n", s->o.params);
+        return 2;
+    }
+    int set = sitl_sensor_set_parse(s->o.sensors);
+    if (set < 0) {
+        fprintf(stderr, "sitl: unknown --sensors %s\n", s->o.sensors);
+        return 2;
+    }
+    sitl_body_params_from(&s->bp, s->params);
+    sitl_body_init(&s->body, s->o.home);
+    sitl_sensors_init(&s->sens, (sitl_sensor_set)set, s->params, s->o.seed * 7919u + (uint64_t)s->o.id);
+    fc_core_init(&s->core, s->params);
+    fc_core_set_initial_position(&s->core, fv(s->body.x + SITL_P));
+    fc_core_use_true_state(&s->core, set == SITL_SENSORS_PERFECT);
+    sitl_upload_init(&s->upload);
+    s->rx_status = mavlink_get_channel_status(MAVLINK_COMM_0);
+    s->last_mode = fc_core_mode(&s->core);
+    if (s->o.key_file && setup_signing(s) != 0) return 2;
+
+    s->mav_fd = udp_bind_loopback(s->o.port);
+    if (s->mav_fd < 0) {
+        fprintf(stderr, "sitl: cannot bind 127.0.0.1:%d: %s\n", s->o.port, strerror(errno));
+        return 1;
+    }
+    memset(&s->remote, 0, sizeof(s->remote));
+    s->remote.sin_family = AF_INET;
+    s->remote.sin_addr.s_addr = htonl(INADDR_LOOPBACK); /* never anywhere else */
+    s->remote.sin_port = htons((uint16_t)s->o.remote_port);
+    s->clock_fd = -1;
+    if (s->o.lockstep) {
+        s->clock_fd = udp_bind_loopback(s->o.clock_port);
+        if (s->clock_fd < 0) {
+            fprintf(stderr, "sitl: cannot bind clock port: %s\n", strerror(errno));
+            return 1;
+        }
+    }
+    s->boot_mono_ns = mono_ns();
+    printf("READY mav_port=%d clock_port=%d boot_monotonic_us=%llu clock_offset_us=%llu sensors=%s "
+           "params=%s signed=%d\n",
+           bound_port(s->mav_fd), s->clock_fd >= 0 ? bound_port(s->clock_fd) : 0,
+           (unsigned long long)(s->boot_mono_ns / 1000u), (unsigned long long)s->o.clock_offset_us,
+           sitl_sensor_set_name((sitl_sensor_set)set), s->params->name, s->signed_link);
+    fflush(stdout);
+    send_heartbeat(s);
+    flush_out(s);
+
+    if (s->o.free_run_s > 0.0) {
+        uint64_t end = (uint64_t)(s->o.free_run_s * 1e6);
+        uint64_t t0 = mono_ns();
+        while (s->sim_us < end && !g_stop) {
+            step(s);
+            if ((s->sim_us / 1000u) % 16u == 0) poll_mav(s);
+        }
+        double wall = (double)(mono_ns() - t0) * 1e-9;
+        printf("DONE sim_s=%.3f wall_s=%.6f rtf=%.1f frames_tx=%u\n", (double)s->sim_us * 1e-6, wall,
+               (double)s->sim_us * 1e-6 / wall, s->frames_tx);
+        return 0;
+    }
+    if (s->o.lockstep) {
+        while (!g_stop) {
+            if (s->sim_us < s->grant_us) {
+                step(s);
+                poll_mav(s);
+                if (s->sim_us >= s->grant_us && s->have_clock_peer) {
+                    uint8_t r[8];
+                    for (int i = 0; i < 8; i++) r[i] = (uint8_t)(s->sim_us >> (8 * i));
+                    sendto(s->clock_fd, r, 8, 0, (struct sockaddr *)&s->clock_peer, sizeof(s->clock_peer));
+                }
+                continue;
+            }
+            struct pollfd pf[2] = {{s->mav_fd, POLLIN, 0}, {s->clock_fd, POLLIN, 0}};
+            if (poll(pf, 2, 500) < 0 && errno != EINTR) break;
+            if (pf[0].revents & POLLIN) poll_mav(s);
+            if (pf[1].revents & POLLIN) {
+                uint8_t b[16];
+                struct sockaddr_in from;
+                socklen_t fl = sizeof(from);
+                ssize_t n = recvfrom(s->clock_fd, b, sizeof(b), 0, (struct sockaddr *)&from, &fl);
+                if (n == 8 && from.sin_addr.s_addr == htonl(INADDR_LOOPBACK)) {
+                    uint64_t g = 0;
+                    for (int i = 0; i < 8; i++) g |= (uint64_t)b[i] << (8 * i);
+                    s->clock_peer = from;
+                    s->have_clock_peer = 1;
+                    /* whole ticks only */
+                    s->grant_us = (g / 1000u) * 1000u;
+                    if (s->grant_us <= s->sim_us) { /* already there: answer at once */
+                        uint8_t r[8];
+                        for (int i = 0; i < 8; i++) r[i] = (uint8_t)(s->sim_us >> (8 * i));
+                        sendto(s->clock_fd, r, 8, 0, (struct sockaddr *)&from, sizeof(from));
+                    }
+                }
+            }
+        }
+        return 0;
+    }
+    /* wall clock: ticks at boot + k ms */
+    uint64_t next = s->boot_mono_ns;
+    while (!g_stop) {
+        next += 1000000ull;
+        uint64_t now = mono_ns();
+        if (now + 100000000ull < next) next = now; /* should not happen */
+        if (now > next + 100000000ull) next = now; /* >100 ms behind (suspended): skip */
+        while (now < next) {
+            struct pollfd pf = {s->mav_fd, POLLIN, 0};
+            uint64_t wait_ns = next - now;
+            int ms = (int)(wait_ns / 1000000ull);
+            if (ms >= 1) {
+                if (poll(&pf, 1, ms) > 0) poll_mav(s);
+            } else {
+                struct timespec ts = {(time_t)(next / 1000000000ull), (long)(next % 1000000000ull)};
+                clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, 0);
+            }
+            now = mono_ns();
+        }
+        s->sim_us = (next - s->boot_mono_ns) / 1000u - 1000u; /* step() adds the tick */
+        step(s);
+        poll_mav(s);
+    }
+    return 0;
+}

@@ -1,0 +1,178 @@
+/* Trajectory upload, vehicle side (see sitl_upload.h). */
+#include "sitl_upload.h"
+
+#include <string.h>
+
+#include "gcs/mavlink.h"
+
+void sitl_upload_init(sitl_upload *u) { memset(u, 0, sizeof(*u)); }
+
+/* CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), bitwise: zlib.crc32. */
+uint32_t sitl_crc32(uint32_t crc, const uint8_t *data, uint32_t n) {
+    crc = ~crc;
+    for (uint32_t i = 0; i < n; i++) {
+        crc ^= data[i];
+        for (int b = 0; b < 8; b++) {
+            crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+        }
+    }
+    return ~crc;
+}
+
+static void put_f32(uint8_t *o, float f) {
+    uint32_t v;
+    memcpy(&v, &f, 4);
+    o[0] = (uint8_t)v;
+    o[1] = (uint8_t)(v >> 8);
+    o[2] = (uint8_t)(v >> 16);
+    o[3] = (uint8_t)(v >> 24);
+}
+
+void sitl_piece_pack(const fc_piece *p, uint8_t out[SITL_UPLOAD_PIECE_BYTES]) {
+    out[0] = p->type;
+    put_f32(out + 1, p->duration);
+    for (int a = 0; a < 4; a++) {
+        for (int i = 0; i < FC_PIECE_COEFFS; i++) {
+            put_f32(out + 5 + 4 * (a * FC_PIECE_COEFFS + i), p->c[a][i]);
+        }
+    }
+}
+
+uint32_t sitl_pieces_crc32(const fc_piece *pieces, uint32_t count) {
+    uint32_t crc = 0;
+    uint8_t buf[SITL_UPLOAD_PIECE_BYTES];
+    for (uint32_t i = 0; i < count; i++) {
+        sitl_piece_pack(&pieces[i], buf);
+        crc = sitl_crc32(crc, buf, SITL_UPLOAD_PIECE_BYTES);
+    }
+    return crc;
+}
+
+static void ack(sitl_upload *u, sitl_upload_out *out) {
+    out->action = SITL_UP_ACK;
+    out->upload_id = u->done_id;
+    out->result = u->done_result;
+    out->count = u->committed_count;
+    out->crc32 = u->committed_crc;
+}
+
+static void request_next(sitl_upload *u, sitl_upload_out *out) {
+    for (uint16_t i = 0; i < u->count; i++) {
+        if (!u->have[i]) {
+            out->action = SITL_UP_REQUEST;
+            out->upload_id = u->upload_id;
+            out->seq = i;
+            return;
+        }
+    }
+    out->action = SITL_UP_NOTHING;
+}
+
+static void finish(sitl_upload *u, fc_core *core, uint8_t result) {
+    u->active = 0;
+    u->done_id = u->upload_id;
+    u->done_result = result;
+    if (result == GCS_TRAJECTORY_UPLOAD_ACCEPTED) {
+        u->accepted++;
+    } else {
+        u->rejected++;
+    }
+    (void)core;
+}
+
+static void commit(sitl_upload *u, fc_core *core) {
+    if (sitl_pieces_crc32(u->staging, u->count) != u->crc32) {
+        finish(u, core, GCS_TRAJECTORY_UPLOAD_CRC_MISMATCH);
+        return;
+    }
+    if (fc_core_mode(core) == FC_MODE_FOLLOW) {
+        finish(u, core, GCS_TRAJECTORY_UPLOAD_BUSY);
+        return;
+    }
+    for (uint16_t i = 0; i < u->count; i++) {
+        if (!fc_piece_valid(&u->staging[i])) {
+            finish(u, core, GCS_TRAJECTORY_UPLOAD_INVALID);
+            return;
+        }
+    }
+    /* all checks passed: the only two calls that change the core's trajectory */
+    if (fc_core_write_pieces(core, 0, u->staging, u->count) != FC_OK ||
+        fc_core_define_trajectory(core, 0, u->count) != FC_OK) {
+        u->committed_count = 0;
+        u->committed_crc = 0;
+        finish(u, core, GCS_TRAJECTORY_UPLOAD_INVALID);
+        return;
+    }
+    u->committed_count = u->count;
+    u->committed_crc = sitl_pieces_crc32(core->traj.pieces, u->count);
+    finish(u, core, GCS_TRAJECTORY_UPLOAD_ACCEPTED);
+}
+
+void sitl_upload_start(sitl_upload *u, fc_core *core, uint16_t upload_id, uint16_t count,
+                       uint32_t crc32, sitl_upload_out *out) {
+    out->action = SITL_UP_NOTHING;
+    if (upload_id == 0) {
+        return;
+    }
+    if (!u->active && upload_id == u->done_id) { /* re-sent START of a finished upload */
+        ack(u, out);
+        return;
+    }
+    if (u->active && upload_id == u->upload_id) { /* resume */
+        request_next(u, out);
+        return;
+    }
+    if (count == 0 || count > FC_TRAJ_CAPACITY) {
+        u->upload_id = upload_id;
+        finish(u, core, count == 0 ? GCS_TRAJECTORY_UPLOAD_INVALID : GCS_TRAJECTORY_UPLOAD_NO_SPACE);
+        ack(u, out);
+        return;
+    }
+    u->active = 1;
+    u->upload_id = upload_id;
+    u->count = count;
+    u->crc32 = crc32;
+    u->received = 0;
+    memset(u->have, 0, sizeof(u->have));
+    request_next(u, out);
+}
+
+void sitl_upload_piece(sitl_upload *u, fc_core *core, uint16_t upload_id, uint16_t seq,
+                       uint8_t type, float duration, const float coeffs[32],
+                       sitl_upload_out *out) {
+    out->action = SITL_UP_NOTHING;
+    if (!u->active || upload_id != u->upload_id) {
+        if (!u->active && upload_id == u->done_id && upload_id != 0) {
+            ack(u, out);
+        }
+        return;
+    }
+    if (seq >= u->count) {
+        return;
+    }
+    if (!u->have[seq]) {
+        fc_piece *p = &u->staging[seq];
+        p->type = type;
+        p->duration = duration;
+        for (int a = 0; a < 4; a++) {
+            for (int i = 0; i < FC_PIECE_COEFFS; i++) {
+                p->c[a][i] = coeffs[a * FC_PIECE_COEFFS + i];
+            }
+        }
+        u->have[seq] = 1;
+        u->received++;
+    }
+    if (u->received == u->count) {
+        commit(u, core);
+        ack(u, out);
+        return;
+    }
+    request_next(u, out);
+}
+
+const fc_piece *sitl_upload_committed(const sitl_upload *u, const fc_core *core, uint16_t seq) {
+    if (seq >= u->committed_count) {
+        return 0;
+    }
+    return &core->traj.pieces[seq];
+}

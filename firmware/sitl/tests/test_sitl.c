@@ -1,0 +1,200 @@
+/* SITL unit tests: ground contact, hover equilibrium, free fall, rotor lag, torque
+ * signs, frame conversions, CRC32 and the atomic upload. */
+#include <math.h>
+#include <string.h>
+
+#include "gcs/mavlink.h"
+#include "harness.h"
+#include "sitl_frames.h"
+#include "sitl_physics.h"
+#include "sitl_sensors.h"
+#include "sitl_upload.h"
+
+static sitl_body_params bp_default(void) {
+    sitl_body_params bp;
+    sitl_body_params_from(&bp, fc_params_crazyflie2());
+    return bp;
+}
+
+static double hover_speed(const sitl_body_params *bp) {
+    return sqrt(bp->mass * bp->gravity / (4.0 * bp->k));
+}
+
+static void test_rests_on_floor_with_motors_off(void) {
+    sitl_body_params bp = bp_default();
+    sitl_body b;
+    double home[3] = {0.5, -1.0, 0.0}, off[4] = {0, 0, 0, 0};
+    sitl_body_init(&b, home);
+    for (int i = 0; i < 2000; i++) sitl_body_step(&bp, &b, off, 1e-3);
+    CHECK_NEAR(b.x[SITL_P + 2], 0.0, 0.0);
+    CHECK_NEAR(b.x[SITL_P + 0], 0.5, 1e-12);
+    CHECK(b.landed);
+    double f[3];
+    sitl_body_specific_force(&bp, &b, f);
+    CHECK_NEAR(f[2], bp.gravity, 1e-9); /* the accelerometer reads +g at rest */
+}
+
+static void test_falls_and_lands_without_going_through(void) {
+    sitl_body_params bp = bp_default();
+    sitl_body b;
+    double home[3] = {0, 0, 1.0}, off[4] = {0, 0, 0, 0};
+    sitl_body_init(&b, home);
+    double zmin = 1.0;
+    int t_land = -1;
+    for (int i = 0; i < 2000; i++) {
+        sitl_body_step(&bp, &b, off, 1e-3);
+        if (b.x[SITL_P + 2] < zmin) zmin = b.x[SITL_P + 2];
+        if (b.landed && t_land < 0) t_land = i;
+    }
+    CHECK(zmin >= 0.0);
+    CHECK(b.landed);
+    /* drag slows the fall a little: t = sqrt(2 h / g) = 0.4515 s without drag */
+    CHECK(t_land >= 449 && t_land < 480);
+}
+
+static void test_hover_equilibrium_and_lift_off(void) {
+    sitl_body_params bp = bp_default();
+    sitl_body b;
+    double home[3] = {0, 0, 1.0};
+    sitl_body_init(&b, home);
+    double w = hover_speed(&bp), cmd[4] = {w, w, w, w};
+    for (int i = 0; i < 4; i++) b.x[SITL_R + i] = w;
+    for (int i = 0; i < 1000; i++) sitl_body_step(&bp, &b, cmd, 1e-3);
+    CHECK_NEAR(b.x[SITL_P + 2], 1.0, 1e-9);
+    CHECK_NEAR(b.x[SITL_V + 2], 0.0, 1e-9);
+    /* on the floor with 5 % more thrust it lifts off */
+    sitl_body_init(&b, (double[3]){0, 0, 0});
+    double up = w * sqrt(1.05), cmd2[4] = {up, up, up, up};
+    for (int i = 0; i < 500; i++) sitl_body_step(&bp, &b, cmd2, 1e-3);
+    CHECK(b.x[SITL_P + 2] > 0.0);
+    CHECK(!b.on_ground);
+}
+
+static void test_rotor_lag_time_constant(void) {
+    sitl_body_params bp = bp_default();
+    sitl_body b;
+    sitl_body_init(&b, (double[3]){0, 0, 0});
+    double cmd[4] = {1000, 1000, 1000, 1000};
+    int n = (int)(bp.tau_rotor / 1e-3 + 0.5);
+    for (int i = 0; i < n; i++) sitl_body_step(&bp, &b, cmd, 1e-3);
+    CHECK_NEAR(b.x[SITL_R], 1000.0 * (1.0 - exp(-1.0)), 2.0); /* 63 % after tau */
+}
+
+static void test_torque_signs_x_configuration(void) {
+    sitl_body_params bp = bp_default();
+    double u[4];
+    /* rotors 3 and 4 (left) faster: positive roll torque about x (FLU) */
+    sitl_rotor_wrench(&bp, (double[4]){1000, 1000, 1100, 1100}, u);
+    CHECK(u[1] > 0.0);
+    CHECK_NEAR(u[2], 0.0, 1e-15);
+    /* rotors 2 and 3 (back) faster: positive pitch torque about y (nose down) */
+    sitl_rotor_wrench(&bp, (double[4]){1000, 1100, 1100, 1000}, u);
+    CHECK(u[2] > 0.0);
+    /* rotors 2 and 4 faster: positive yaw */
+    sitl_rotor_wrench(&bp, (double[4]){1000, 1100, 1000, 1100}, u);
+    CHECK(u[3] > 0.0);
+}
+
+static void test_frames(void) {
+    float enu[3] = {1, 2, 3}, ned[3];
+    sitl_enu_to_ned(enu, ned);
+    CHECK(ned[0] == 2 && ned[1] == 1 && ned[2] == -3);
+    /* identity attitude in ENU/FLU (nose east) is yaw +90 deg in NED/FRD */
+    float q[4] = {1, 0, 0, 0}, qn[4];
+    sitl_quat_enu_flu_to_ned_frd(q, qn);
+    CHECK_NEAR(qn[0], sqrt(0.5), 1e-6);
+    CHECK_NEAR(qn[3], sqrt(0.5), 1e-6);
+    CHECK_NEAR(qn[1], 0.0, 1e-6);
+    CHECK_NEAR(qn[2], 0.0, 1e-6);
+    CHECK_NEAR(sitl_yaw_enu_to_ned(0.0f), 1.5707963, 1e-6);
+}
+
+static void test_crc32_matches_zlib(void) {
+    /* zlib.crc32(b"123456789") = 0xCBF43926 */
+    CHECK(sitl_crc32(0, (const uint8_t *)"123456789", 9) == 0xCBF43926u);
+}
+
+static void make_pieces(fc_piece *p, int n, float z) {
+    memset(p, 0, sizeof(fc_piece) * (size_t)n);
+    for (int i = 0; i < n; i++) {
+        p[i].type = FC_PIECE_POLY7;
+        p[i].duration = 0.5f;
+        p[i].c[0][0] = 0.1f * (float)i;
+        p[i].c[2][0] = z;
+    }
+}
+
+static float flat(const fc_piece *p, int i) { return ((const float *)p->c)[i]; }
+
+static void upload(sitl_upload *u, fc_core *core, uint16_t id, const fc_piece *p, int n,
+                   uint32_t crc, sitl_upload_out *o) {
+    sitl_upload_start(u, core, id, (uint16_t)n, crc, o);
+    /* deliver in reverse order, each twice */
+    for (int i = n - 1; i >= 0; i--) {
+        float c[32];
+        for (int k = 0; k < 32; k++) c[k] = flat(&p[i], k);
+        for (int rep = 0; rep < 2; rep++)
+            sitl_upload_piece(u, core, id, (uint16_t)i, p[i].type, p[i].duration, c, o);
+    }
+}
+
+static fc_core g_core;
+static sitl_upload g_up;
+
+static void test_upload_atomic(void) {
+    fc_core *core = &g_core;
+    sitl_upload *u = &g_up;
+    fc_core_init(core, fc_params_crazyflie2());
+    sitl_upload_init(u);
+    fc_piece a[10], b[12];
+    make_pieces(a, 10, 1.0f);
+    make_pieces(b, 12, 2.0f);
+    sitl_upload_out o;
+    upload(u, core, 7, a, 10, sitl_pieces_crc32(a, 10), &o);
+    CHECK(o.action == SITL_UP_ACK && o.result == GCS_TRAJECTORY_UPLOAD_ACCEPTED);
+    CHECK(o.crc32 == sitl_pieces_crc32(a, 10));
+    CHECK(core->traj.count == 10 && core->traj.status == FC_TRAJ_VALID);
+    /* a second upload with a wrong CRC leaves the first in place */
+    upload(u, core, 8, b, 12, sitl_pieces_crc32(b, 12) ^ 1u, &o);
+    CHECK(o.result == GCS_TRAJECTORY_UPLOAD_CRC_MISMATCH);
+    CHECK(core->traj.count == 10);
+    CHECK(core->traj.pieces[0].c[2][0] == 1.0f);
+    /* partially received: still the first */
+    sitl_upload_start(u, core, 9, 12, sitl_pieces_crc32(b, 12), &o);
+    CHECK(o.action == SITL_UP_REQUEST && o.seq == 0);
+    float c[32];
+    for (int k = 0; k < 32; k++) c[k] = flat(&b[0], k);
+    sitl_upload_piece(u, core, 9, 0, b[0].type, b[0].duration, c, &o);
+    CHECK(o.action == SITL_UP_REQUEST && o.seq == 1);
+    CHECK(core->traj.pieces[0].c[2][0] == 1.0f);
+    /* a re-sent START of a finished upload repeats its ACK */
+    sitl_upload_start(u, core, 8, 12, 0, &o);
+    CHECK(o.action == SITL_UP_REQUEST); /* 9 is active: 8 is no longer the last */
+    /* too many pieces */
+    sitl_upload_start(u, core, 10, FC_TRAJ_CAPACITY + 1, 0, &o);
+    CHECK(o.action == SITL_UP_ACK && o.result == GCS_TRAJECTORY_UPLOAD_NO_SPACE);
+}
+
+static void test_sensor_noise_statistics(void) {
+    sitl_sensors s;
+    sitl_sensors_init(&s, SITL_SENSORS_UWB_TOA, fc_params_crazyflie2(), 42);
+    sitl_body b;
+    sitl_body_init(&b, (double[3]){0.3, 0.2, 1.0});
+    double sum = 0, sum2 = 0;
+    int n = 20000;
+    for (int i = 0; i < n; i++) {
+        int a;
+        double r = sitl_sense_toa(&s, &b, &a);
+        double dx = 0.3 - s.anchors[a][0], dy = 0.2 - s.anchors[a][1], dz = 1.0 - s.anchors[a][2];
+        double e = r - sqrt(dx * dx + dy * dy + dz * dz);
+        sum += e;
+        sum2 += e * e;
+    }
+    CHECK_NEAR(sum / n, 0.0, 0.003);
+    CHECK_NEAR(sqrt(sum2 / n), 0.08, 0.003);
+}
+
+TEST_MAIN("sitl", test_rests_on_floor_with_motors_off, test_falls_and_lands_without_going_through,
+          test_hover_equilibrium_and_lift_off, test_rotor_lag_time_constant,
+          test_torque_signs_x_configuration, test_frames, test_crc32_matches_zlib,
+          test_upload_atomic, test_sensor_noise_statistics)

@@ -3,7 +3,7 @@ preview charts and a ghost vehicle moved by the time slider."""
 
 import pytest
 
-from conftest import screenshot
+from browser_helpers import screenshot
 
 pytestmark = pytest.mark.browser
 
@@ -12,6 +12,7 @@ def test_preview_page_shows_trajectory_plots_and_slider(serve, page):
     url = serve("--trajectory", "missions/figure8.csv")
     page.goto(url)
     page.get_by_text("Connected").first.wait_for(timeout=60_000)
+    page.get_by_role("tab", name="Plan").click()
     page.get_by_text("figure8.csv").first.wait_for(timeout=30_000)
     summary = page.get_by_text("Duration 8.00 s").first
     summary.wait_for(timeout=30_000)

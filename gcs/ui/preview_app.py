@@ -1,6 +1,7 @@
-"""The trajectory preview page: a trajectory's path in 3D, its flatness preview as
-uPlot charts with limits, and a ghost vehicle showing position and attitude at the
-time chosen on a slider (or played back)."""
+"""The trajectory preview: a trajectory's path in 3D, its flatness preview as uPlot
+charts with limits, and a ghost vehicle showing position and attitude at the time
+chosen on a slider (or played back). Built into whatever GUI container is open when
+it is created (the Plan tab)."""
 
 from __future__ import annotations
 
@@ -22,8 +23,9 @@ from gcs.ui.vehicle_marker import add_vehicle_marker
 PREVIEW_RATE_HZ = 100.0
 
 
-class PreviewApp:
+class TrajectoryPreview:
     def __init__(self, server: viser.ViserServer, params="crazyflie2", trajectories: dict[str, Path] | None = None):
+        """trajectories: example files offered in a dropdown (name -> path)."""
         self.server = server
         self.params = get_params(params)
         self.trajectories = trajectories or {}
@@ -32,23 +34,17 @@ class PreviewApp:
         self._states = None
         self._playing = False
         self._charts = []
+        self.on_loaded = None  # called with (trajectory, name) after each load
         self._build_scene()
         self._build_gui()
 
     # ---- layout ----
     def _build_scene(self) -> None:
-        scene = self.server.scene
-        scene.set_up_direction("+z")
-        self.server.initial_camera.position = (2.6, -2.6, 2.2)
-        self.server.initial_camera.look_at = (0.0, 0.0, 0.8)
-        scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.5, section_size=1.0)
-        scene.add_frame("/world", axes_length=0.3, axes_radius=0.008)
-        self.ghost = add_vehicle_marker(scene, "/ghost", self.params)
+        self.ghost = add_vehicle_marker(self.server.scene, "/ghost", self.params)
+        self.ghost.visible = False
 
     def _build_gui(self) -> None:
         gui = self.server.gui
-        gui.configure_theme(control_width="large")
-        gui.add_markdown("**Connected** to gcs: trajectory preview")
         if self.trajectories:
             names = list(self.trajectories)
             self.picker = gui.add_dropdown("Trajectory", options=names, initial_value=names[0])
@@ -87,7 +83,26 @@ class PreviewApp:
         self._rebuild_charts(t, s)
         self.slider.max = float(traj.duration)
         self.slider.value = 0.0
+        self.ghost.visible = True
         self._show_time(0.0)
+        if self.on_loaded is not None:
+            self.on_loaded(traj, name)
+
+    def clear(self) -> None:
+        """Forget the trajectory (the mission changed): path, ghost and charts go."""
+        with self._lock:
+            self._states = None
+        self._playing = False
+        try:
+            self.server.scene.remove_by_name("/trajectory")
+        except Exception:
+            pass
+        self.ghost.visible = False
+        for chart in self._charts:
+            chart.remove()
+        self._charts = []
+        self.summary.content = "No trajectory: press Plan."
+        self.readout.content = ""
 
     def _rebuild_charts(self, t, s) -> None:
         for chart in self._charts:

@@ -1,0 +1,47 @@
+"""The web UI of `gcs serve`: one page, three tabs (Mission, Plan, Fleet), shared by
+every browser tab that opens it (the scene and panels live on the server)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import viser
+
+from gcs.model import get_params
+from gcs.ui.mission_panel import MissionPanel
+from gcs.ui.mission_state import MissionState
+from gcs.ui.plan_panel import PlanPanel
+
+
+class GcsApp:
+    def __init__(self, server: viser.ViserServer, state: MissionState, missions_dir: Path, params="crazyflie2",
+                 trajectories: dict[str, Path] | None = None, fleet=None):
+        self.server = server
+        self.params = get_params(params)
+        server.gui.configure_theme(control_width="large", dark_mode=False)
+        server.scene.set_up_direction("+z")
+        server.initial_camera.position = (4.5, -5.5, 5.0)
+        server.initial_camera.look_at = (0.0, 0.0, 0.0)
+        server.scene.add_frame("/world", axes_length=0.3, axes_radius=0.008)
+        self.status = server.gui.add_markdown("**Connected** to gcs")
+        tabs = server.gui.add_tab_group()
+        self.plan_panel = None
+        with tabs.add_tab("Mission", viser.Icon.MAP_PIN):
+            self.mission = MissionPanel(server, state, missions_dir, on_change=self._mission_changed)
+        with tabs.add_tab("Plan", viser.Icon.ROUTE):
+            self.plan_panel = PlanPanel(server, state, self.params, trajectories, on_planned=self._planned)
+        self.fleet_panel = None
+        if fleet is not None:
+            from gcs.ui.fleet_panel import FleetPanel
+
+            with tabs.add_tab("Fleet", viser.Icon.DRONE):
+                self.fleet_panel = FleetPanel(server, fleet, self.plan_panel)
+
+    def _mission_changed(self) -> None:
+        if self.plan_panel is not None:
+            self.plan_panel.invalidate()
+        self.mission.order = {}
+        self.mission.view.order = []
+
+    def _planned(self, order: list[str]) -> None:
+        self.mission.set_order(order)

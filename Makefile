@@ -21,6 +21,11 @@ $(VENV)/.installed: pyproject.toml
 firmware: venv
 	cmake -S firmware -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	cmake --build $(BUILD) -j 2
+	@if command -v arm-none-eabi-gcc >/dev/null 2>&1; then \
+	  cmake -S firmware -B build/firmware-m4 -DCMAKE_BUILD_TYPE=Release \
+	    -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/firmware/cmake/arm-none-eabi.cmake >/dev/null && \
+	  cmake --build build/firmware-m4 -j 2 && arm-none-eabi-size build/firmware-m4/fc_m4.elf; \
+	else echo "arm-none-eabi-gcc not found: Cortex-M4 build skipped"; fi
 
 run: setup
 	$(GCS) serve
@@ -28,7 +33,8 @@ run: setup
 test: setup test-c test-py
 
 test-c: firmware
-	ctest --test-dir $(BUILD) --output-on-failure
+	$(PY) -m gcs.vectors build/vectors >/dev/null
+	FC_VECTORS=$(CURDIR)/build/vectors ctest --test-dir $(BUILD) --output-on-failure
 
 test-py: venv
 	$(PY) -m pytest -q

@@ -16,6 +16,8 @@ file(GLOB FC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
 add_library(fc_core STATIC ${FC_CORE_SOURCES})
 target_include_directories(fc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(fc_core PRIVATE ${FC_WARNINGS})
+# errno is never read: lets sqrtf compile to the FPU instruction on both targets.
+target_compile_options(fc_core PUBLIC -fno-math-errno)
 if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(fc_core PUBLIC m)
 endif()
@@ -32,6 +34,22 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_test(NAME ${test_name} COMMAND ${test_name}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
   endforeach()
+  # test_vectors reads files that `python -m gcs.vectors` writes (make test-c does).
+  set_tests_properties(test_vectors PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
+# The Cortex-M4F image: the same core with a minimal startup (board/), linked without
+# heap or stdio (checked: the link map must not contain malloc, free or printf).
+if(CMAKE_CROSSCOMPILING)
+  add_executable(fc_m4.elf ${CMAKE_CURRENT_SOURCE_DIR}/board/m4_main.c)
+  target_link_libraries(fc_m4.elf PRIVATE fc_core m)
+  target_compile_options(fc_m4.elf PRIVATE ${FC_WARNINGS})
+  target_link_options(fc_m4.elf PRIVATE
+    -T${CMAKE_CURRENT_SOURCE_DIR}/board/stm32f405.ld
+    -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/fc_m4.map)
+  add_custom_command(TARGET fc_m4.elf POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DELF=$<TARGET_FILE:fc_m4.elf>
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_no_libc.cmake)
 endif()
 
 # The software-in-the-loop simulator (physics, sensors, MAVLink main) wraps the core.

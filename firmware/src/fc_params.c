@@ -26,8 +26,8 @@ static const fc_params crazyflie2 = {
     .omega_max = 2500.0f,
     .pwm_c1 = 0.35f,
     .pwm_c2 = 0.26f,
-    .sat_eps = 0.01f,
-    .sat_n = 1,
+    .sat_eps = 0.05f, /* Figure 5.1 (the simulation study used 0.01, n = 1); as gcs.model */
+    .sat_n = 2,
     .tau_max = 0.1f,
     .se3_kp = {0.2f, 0.2f, 0.2f},
     .se3_kv = {0.08f, 0.08f, 0.08f},

@@ -80,16 +80,16 @@ static void test_s_omega(void) {
 static void test_thrust_saturation(void) {
     const fc_params *p = fc_params_crazyflie2();
     double span = 4 * 2.2e-8 * 2500.0 * 2500.0;
-    CHECK_NEAR(fc_sat_thrust_plus(p), (1 - 0.01) * span, 1e-6); /* (5.2), Omega_min = 0 */
+    CHECK_NEAR(fc_sat_thrust_plus(p), (1 - p->sat_eps) * span, 1e-6); /* (5.2), Omega_min = 0 */
     CHECK(fc_sat_thrust_min(p) > 0.0f); /* keeps torque authority (see fc_sat.c) */
     fc_vec3 up = fc_vec3_make(0, 0, 1), side = fc_vec3_make(1, 0, 0), down = fc_vec3_make(0, 0, -1);
     CHECK_NEAR(fc_sat_thrust_max(p, up), fc_sat_thrust_plus(p), 0);
     CHECK_NEAR(fc_sat_thrust_max(p, side), fc_sat_thrust_plus(p), 1e-6); /* continuous at 90 deg */
     CHECK_NEAR(fc_sat_thrust_max(p, down), fc_sat_thrust_min(p), 1e-6); /* inverted: T_- */
     fc_vec3 tilt = fc_vec3_make(0.6f, 0, -0.8f); /* inverted by 37 deg past horizontal */
-    double s2 = 1 - 0.64;
+    double s2n = pow(1 - 0.64, p->sat_n); /* sin^(2n)(alpha) */
     CHECK_NEAR(fc_sat_thrust_max(p, tilt),
-               fc_sat_thrust_min(p) + (fc_sat_thrust_plus(p) - fc_sat_thrust_min(p)) * s2, 1e-6);
+               fc_sat_thrust_min(p) + (fc_sat_thrust_plus(p) - fc_sat_thrust_min(p)) * s2n, 1e-6);
     CHECK(fc_sat_thrust(p, 100.0f, up) == fc_sat_thrust_plus(p));
     CHECK(fc_sat_thrust(p, -1.0f, up) == fc_sat_thrust_min(p));
     CHECK(fc_sat_thrust(p, NAN, up) == fc_sat_thrust_min(p));

@@ -1,0 +1,10 @@
+# Fails the build when the Cortex-M4 image links heap or stdio functions.
+execute_process(COMMAND arm-none-eabi-nm ${ELF} OUTPUT_VARIABLE syms RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "arm-none-eabi-nm failed on ${ELF}")
+endif()
+foreach(bad malloc free calloc realloc printf sprintf fprintf puts _sbrk _malloc_r _free_r)
+  if(syms MATCHES "[ \t][TtWw] _?${bad}\n")
+    message(FATAL_ERROR "${ELF} links ${bad}")
+  endif()
+endforeach()

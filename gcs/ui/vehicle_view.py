@@ -1,0 +1,76 @@
+"""Draws one vehicle of the fleet in the scene: its estimated pose (solid marker)
+beside its true pose (SITL only, a translucent marker), a trail of recent estimated
+positions, and its position covariance as a 2-sigma ellipsoid."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from gcs.model.rotation import matrix_to_quat
+from gcs.ui.vehicle_marker import add_vehicle_marker
+
+TRAIL_POINTS = 400
+VEHICLE_COLORS = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (230, 159, 0)]
+
+
+def covariance_ellipsoid(cov: np.ndarray, sigmas: float = 2.0):
+    """(scale (3,), wxyz) of the ellipsoid x^T cov^-1 x = sigmas^2 as a scaled and
+    rotated unit sphere. Eigenvectors form a right-handed rotation."""
+    cov = 0.5 * (np.asarray(cov, float) + np.asarray(cov, float).T)
+    w, v = np.linalg.eigh(cov)
+    if np.linalg.det(v) < 0:
+        v[:, 0] = -v[:, 0]
+    scale = sigmas * np.sqrt(np.clip(w, 1e-12, None))
+    return scale, matrix_to_quat(v)
+
+
+class VehicleView:
+    def __init__(self, server, vehicle_id: str, index: int, params="crazyflie2"):
+        self.server = server
+        self.name = f"/fleet/{vehicle_id}"
+        color = VEHICLE_COLORS[index % len(VEHICLE_COLORS)]
+        self.estimate = add_vehicle_marker(server.scene, f"{self.name}/estimate", params, color=color)
+        self.truth = add_vehicle_marker(server.scene, f"{self.name}/truth", params, color=(160, 160, 160), opacity=0.35)
+        self.truth.visible = False
+        self.label = server.scene.add_label(f"{self.name}/estimate/label", vehicle_id, position=(0, 0, 0.12))
+        self.ellipsoid = server.scene.add_icosphere(f"{self.name}/covariance", radius=1.0, color=color, opacity=0.25, subdivisions=2)
+        self.ellipsoid.visible = False
+        self.color = color
+        self.trail = deque(maxlen=TRAIL_POINTS)
+        self._trail_handle = None
+        self._updates = 0
+
+    def update(self, estimate_pos, estimate_q, cov=None, truth_pos=None, truth_q=None) -> None:
+        """Move the markers (called at the telemetry rate)."""
+        p = np.asarray(estimate_pos, float)
+        self.estimate.position = tuple(p)
+        self.estimate.wxyz = tuple(np.asarray(estimate_q, float))
+        if truth_pos is not None:
+            self.truth.visible = True
+            self.truth.position = tuple(np.asarray(truth_pos, float))
+            if truth_q is not None:
+                self.truth.wxyz = tuple(np.asarray(truth_q, float))
+        if cov is not None and np.all(np.isfinite(cov)):
+            scale, wxyz = covariance_ellipsoid(cov)
+            self.ellipsoid.visible = True
+            self.ellipsoid.position = tuple(p)
+            self.ellipsoid.wxyz = tuple(wxyz)
+            self.ellipsoid.scale = tuple(scale)
+        if not self.trail or np.linalg.norm(p - self.trail[-1]) > 0.01:
+            self.trail.append(p)
+        self._updates += 1
+        if self._updates % 5 == 0 and len(self.trail) > 1:  # the trail at a fifth of the rate
+            pts = np.array(self.trail)
+            self._trail_handle = self.server.scene.add_line_segments(
+                f"{self.name}/trail", np.stack([pts[:-1], pts[1:]], 1), colors=self.color, thickness=0.006)
+
+    def clear_trail(self) -> None:
+        self.trail.clear()
+        if self._trail_handle is not None:
+            self._trail_handle.remove()
+            self._trail_handle = None
+
+    def remove(self) -> None:
+        self.server.scene.remove_by_name(self.name)

@@ -34,6 +34,10 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_test(NAME ${test_name} COMMAND ${test_name}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
   endforeach()
+  # The benchmark driver of `gcs bench firmware` (not a test).
+  add_executable(fc_bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/fc_bench.c)
+  target_link_libraries(fc_bench PRIVATE fc_core m)
+  target_compile_options(fc_bench PRIVATE -Wall -Wextra -Werror -g)
   # test_vectors reads files that `python -m gcs.vectors` writes (make test-c does).
   set_tests_properties(test_vectors PROPERTIES SKIP_RETURN_CODE 77)
 endif()

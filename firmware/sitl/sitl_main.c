@@ -636,6 +636,8 @@ static void sense_and_feed(sitl *s, uint64_t t) {
 #undef EVERY
 }
 
+static uint64_t t_now_us(const sitl *s) { return vehicle_us(s); }
+
 static void step(sitl *s) {
     const double dt = 1e-3;
     sitl_body_step(&s->bp, &s->body, s->omega_cmd, dt);
@@ -663,6 +665,11 @@ static void step(sitl *s) {
         char text[50];
         snprintf(text, sizeof(text), "mode %s", fc_mode_name(mode));
         statustext(s, MAV_SEVERITY_INFO, text);
+        /* the simulator's console, for tests that cut the link */
+        printf("MODE %s t_us=%llu link_lost=%d z=%.4f landed=%d\n", fc_mode_name(mode),
+               (unsigned long long)t_now_us(s), s->core.commander.link_lost, s->body.x[SITL_P + 2],
+               s->body.landed);
+        fflush(stdout);
         s->last_mode = mode;
     }
     flush_out(s);
@@ -806,7 +813,12 @@ int main(int argc, char **argv) {
                 continue;
             }
             struct pollfd pf[2] = {{s->mav_fd, POLLIN, 0}, {s->clock_fd, POLLIN, 0}};
-            if (poll(pf, 2, 500) < 0 && errno != EINTR) break;
+            int pr = poll(pf, 2, 500);
+            if (pr < 0 && errno != EINTR) break;
+            if (pr == 0) { /* paused: still say that the process is alive */
+                send_heartbeat(s);
+                flush_out(s);
+            }
             if (pf[0].revents & POLLIN) poll_mav(s);
             if (pf[1].revents & POLLIN) {
                 uint8_t b[16];

@@ -1,0 +1,278 @@
+"""Bridge: MAVLink over UDP (a SITL) or serial (a radio) <-> Zenoh.
+
+Frames are forwarded unchanged (checksums and signatures hold end to end): each UDP
+datagram from the vehicle is published on `fleet/<id>/mav/up`, each sample on
+`fleet/<id>/mav/down` is sent to the vehicle. A liveliness token `fleet/<id>` is held
+while the vehicle is heard (declared at its first frame, withdrawn after
+`silence_timeout` s without one).
+
+UDP: the bridge binds 127.0.0.1:udp_port (0: a free one) and sends to the address the
+vehicle's frames come from (or to 127.0.0.1:vehicle_port when given). Only 127.0.0.1.
+
+Fault injection (`loss` = P, for tests): every frame, in both directions, is dropped
+with probability P; of the frames that pass, P/2 are duplicated and P/2 are held back
+and sent after the next frame (reordering). Datagrams are split into their frames
+first, so the unit of loss is the MAVLink frame.
+
+    python -m gcs.link.bridge --vehicle 1 [--udp-port 0] [--connect tcp/127.0.0.1:7447]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import select
+import socket
+import sys
+import threading
+import time
+
+from gcs.link import transport
+
+
+def split_frames(data: bytes) -> list[bytes]:
+    """Splits a datagram into MAVLink 1/2 frames by their headers (no CRC check)."""
+    out, i, n = [], 0, len(data)
+    while i < n:
+        stx = data[i]
+        if stx == 0xFD and i + 10 <= n:
+            length = data[i + 1] + 12 + (13 if data[i + 2] & 1 else 0)
+        elif stx == 0xFE and i + 6 <= n:
+            length = data[i + 1] + 8
+        else:
+            i += 1
+            continue
+        out.append(data[i:i + length])
+        i += length
+    return out
+
+
+class Faults:
+    """Loss, duplication and reordering of frames (thread-safe)."""
+
+    def __init__(self, loss: float = 0.0, seed: int | None = None):
+        if not 0.0 <= loss < 1.0:
+            raise ValueError("loss must be in [0, 1)")
+        self.loss = loss
+        self.rng = random.Random(seed)
+        self.lock = threading.Lock()
+        self.held: list[tuple[float, bytes]] = []
+        self.dropped = self.duplicated = self.reordered = self.passed = 0
+
+    @property
+    def active(self) -> bool:
+        return self.loss > 0.0
+
+    def process(self, frame: bytes) -> list[bytes]:
+        with self.lock:
+            out = []
+            r = self.rng.random()
+            if r < self.loss:
+                self.dropped += 1
+            else:
+                r2 = self.rng.random()
+                if r2 < self.loss / 2:
+                    out += [frame, frame]
+                    self.duplicated += 1
+                elif r2 < self.loss:
+                    self.held.append((time.monotonic(), frame))
+                    self.reordered += 1
+                    return out
+                else:
+                    out.append(frame)
+            self.passed += len(out)
+            if out and self.held:  # held frames go after this one
+                out += [f for _, f in self.held]
+                self.held.clear()
+            return out
+
+    def expired(self, age: float = 0.02) -> list[bytes]:
+        """Held frames older than `age` s (so a frame held at the end of a burst is
+        late, not lost)."""
+        with self.lock:
+            now = time.monotonic()
+            old = [f for t, f in self.held if now - t >= age]
+            self.held = [(t, f) for t, f in self.held if now - t < age]
+            return old
+
+
+class Bridge:
+    """One vehicle's bridge (UDP or serial) on a Zenoh session of its own."""
+
+    def __init__(self, vehicle_id: int, *, udp_port: int = 0, vehicle_port: int | None = None,
+                 serial: str | None = None, baud: int = 57600,
+                 listen: list[str] | None = None, connect: list[str] | None = None,
+                 loss: float = 0.0, seed: int | None = None, silence_timeout: float = 3.0,
+                 session=None):
+        self.vehicle_id = vehicle_id
+        self.silence_timeout = silence_timeout
+        self.faults_up = Faults(loss, None if seed is None else seed * 2 + 1)
+        self.faults_down = Faults(loss, None if seed is None else seed * 2 + 2)
+        self.own_session = session is None
+        self.session = session or transport.open_session(listen, connect)
+        self.pub = self.session.declare_publisher(transport.up_key(vehicle_id))
+        self.token = None
+        self.last_heard = 0.0
+        self.stats = {"up_frames": 0, "down_frames": 0, "up_bytes": 0, "down_bytes": 0}
+        self.serial = None
+        self.sock = None
+        self.peer = ("127.0.0.1", vehicle_port) if vehicle_port else None
+        if serial:
+            self._open_serial(serial, baud)
+        else:
+            self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            self.sock.bind(("127.0.0.1", udp_port))
+            self.udp_port = self.sock.getsockname()[1]
+        self.cut = threading.Event()  # set: the link is cut (nothing forwarded)
+        self.stop_event = threading.Event()
+        self.sub = self.session.declare_subscriber(transport.down_key(vehicle_id), self._on_down)
+        self.thread = threading.Thread(target=self._run, name=f"bridge-{vehicle_id}", daemon=True)
+        self.thread.start()
+
+    # --- serial ---
+    def _open_serial(self, device: str, baud: int) -> None:
+        try:
+            from pymavlink import mavutil
+        except ImportError as exc:  # pragma: no cover
+            raise RuntimeError("serial bridging needs pymavlink") from exc
+        self.serial = mavutil.mavlink_connection(device, baud=baud, source_system=255)
+        self.udp_port = None
+
+    # --- directions ---
+    def _to_vehicle(self, frame: bytes) -> None:
+        if self.serial is not None:
+            self.serial.write(frame)
+        elif self.peer is not None:
+            self.sock.sendto(frame, self.peer)
+
+    def _on_down(self, sample) -> None:
+        if self.cut.is_set():
+            return
+        data = sample.payload.to_bytes()
+        frames = [data]
+        if self.faults_down.active:
+            frames = [f for fr in split_frames(data) for f in self.faults_down.process(fr)]
+        for f in frames:
+            self.stats["down_frames"] += 1
+            self.stats["down_bytes"] += len(f)
+            self._to_vehicle(f)
+
+    def _up(self, data: bytes) -> None:
+        self.last_heard = time.monotonic()
+        if self.token is None and not self.cut.is_set():
+            self.token = self.session.liveliness().declare_token(transport.liveliness_key(self.vehicle_id))
+        if self.cut.is_set():
+            return
+        if self.faults_up.active:
+            for fr in split_frames(data):
+                for f in self.faults_up.process(fr):
+                    self._publish(f)
+        else:
+            self._publish(data)
+
+    def _publish(self, data: bytes) -> None:
+        self.stats["up_frames"] += 1
+        self.stats["up_bytes"] += len(data)
+        self.pub.put(data)
+
+    def _run(self) -> None:
+        while not self.stop_event.is_set():
+            if self.serial is not None:
+                m = self.serial.recv_msg()
+                if m is None:
+                    time.sleep(0.001)
+                else:
+                    self._up(bytes(m.get_msgbuf()))
+            else:
+                r, _, _ = select.select([self.sock], [], [], 0.01)
+                if r:
+                    while True:
+                        try:
+                            data, addr = self.sock.recvfrom(65536, socket.MSG_DONTWAIT)
+                        except BlockingIOError:
+                            break
+                        if addr[0] != "127.0.0.1":
+                            continue
+                        self.peer = addr
+                        self._up(data)
+            for f in self.faults_up.expired():
+                if not self.cut.is_set():
+                    self._publish(f)
+            for f in self.faults_down.expired():
+                if not self.cut.is_set():
+                    self._to_vehicle(f)
+            if self.token is not None and (self.cut.is_set() or
+                                           time.monotonic() - self.last_heard > self.silence_timeout):
+                self.token.undeclare()
+                self.token = None
+
+    def cut_link(self, cut: bool = True) -> None:
+        """Stops (or resumes) forwarding in both directions, as a radio going out of
+        range would; the liveliness token goes with it."""
+        if cut:
+            self.cut.set()
+        else:
+            self.cut.clear()
+
+    def close(self) -> None:
+        self.stop_event.set()
+        self.thread.join(timeout=2)
+        try:
+            if self.token is not None:
+                self.token.undeclare()
+            self.sub.undeclare()
+        except Exception:
+            pass
+        if self.sock:
+            self.sock.close()
+        if self.own_session:
+            self.session.close()
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--vehicle", type=int, required=True, help="vehicle id (MAVLink system id)")
+    p.add_argument("--udp-port", type=int, default=0, help="UDP port to bind on 127.0.0.1 (0: free)")
+    p.add_argument("--vehicle-port", type=int, help="the vehicle's UDP port (default: learnt from its frames)")
+    p.add_argument("--serial", help="serial device of a radio instead of UDP")
+    p.add_argument("--baud", type=int, default=57600)
+    p.add_argument("--connect", action="append", default=[], help="Zenoh endpoint to connect to")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint to listen on")
+    p.add_argument("--loss", type=float, default=0.0, help="fault injection: frame loss probability")
+    p.add_argument("--seed", type=int, help="seed of the fault injection")
+    p.add_argument("--silence-timeout", type=float, default=3.0,
+                   help="seconds without a vehicle frame before the liveliness token goes")
+
+
+def run(args) -> int:
+    from gcs.errors import InputError
+
+    if not 0.0 <= args.loss < 1.0:
+        raise InputError("--loss: must be in [0, 1)")
+    if not args.connect and not args.listen:
+        raise InputError("--connect/--listen: give at least one Zenoh endpoint")
+    b = Bridge(args.vehicle, udp_port=args.udp_port, vehicle_port=args.vehicle_port,
+               serial=args.serial, baud=args.baud, listen=args.listen, connect=args.connect,
+               loss=args.loss, seed=args.seed, silence_timeout=args.silence_timeout)
+    print(f"READY udp_port={b.udp_port or 0}", flush=True)
+    stop = threading.Event()
+    import signal
+
+    signal.signal(signal.SIGTERM, lambda *a: stop.set())
+    try:
+        while not stop.wait(0.2):
+            pass
+    except KeyboardInterrupt:
+        pass
+    b.close()
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gcs.link.bridge", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

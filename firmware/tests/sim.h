@@ -88,10 +88,14 @@ static inline void sim_step(sim_body *s, const fc_params *p, const float omega[4
         for (int i = 0; i < 4; i++) {
             q[i] = nq[i] / nn;
         }
-        /* the floor */
-        if (s->p[2] < 0.0 && s->v[2] < 0.0) {
+        /* the floor: resting on it, the normal force cancels the weight (the
+         * accelerometer then reads +g) and friction holds the vehicle */
+        if (s->p[2] <= 0.0 && s->v[2] <= 0.0) {
             s->p[2] = 0.0;
-            s->v[2] = 0.0;
+            for (int i = 0; i < 3; i++) {
+                s->v[i] = 0.0;
+                s->acc_world[i] = 0.0;
+            }
         }
     }
 }

@@ -146,5 +146,107 @@ static void test_emergency_stops_motors(void) {
     CHECK(fc_core_arm(&core, t) == FC_OK);
 }
 
-TEST_MAIN("closed_loop", test_takeoff_circle_land_se3, test_lateral_error_corrected, test_pid_hover,
+/* Closed loop on the estimate: IMU (noisy) at 1 kHz and UWB TOA at 100 Hz on the
+ * Table 6.1 anchors (c sigma = 0.08 m), or laser + flow at 100 Hz. */
+static const float anchors[6][3] = {{-1.5f, -3.0f, 3.0f}, {-1.5f, 0.0f, 0.0f}, {-1.5f, 3.0f, 3.0f},
+                                    {1.5f, 3.0f, 0.0f},   {1.5f, 0.0f, 3.0f},  {1.5f, -3.0f, 0.0f}};
+
+static void run_sensed(const fc_params *p, uint64_t *t, double seconds, int flow, double *se_track,
+                       double *se_est, int *n) {
+    uint64_t end = *t + (uint64_t)(seconds * 1e6);
+    float acc_flow[2] = {0, 0};
+    while (*t < end) {
+        *t += 1000;
+        fc_state x = sim_state(&body);
+        fc_vec3 gyro = fc_vec3_make(x.omega.x + (float)(0.005 * sim_gauss()), x.omega.y + (float)(0.005 * sim_gauss()),
+                                    x.omega.z + (float)(0.005 * sim_gauss()));
+        fc_vec3 acc = sim_accel(&body, p);
+        acc = fc_vec3_make(acc.x + (float)(0.2 * sim_gauss()), acc.y + (float)(0.2 * sim_gauss()),
+                           acc.z + (float)(0.2 * sim_gauss()));
+        fc_core_feed_imu(&core, *t, gyro, acc);
+        unsigned k = (unsigned)(*t / 1000u);
+        if (!flow && k % 10 == 0) {
+            const float *a = anchors[(k / 10) % 6];
+            fc_vec3 A = fc_vec3_make(a[0], a[1], a[2]);
+            fc_core_feed_uwb_toa(&core, *t, A, fc_vec3_norm(fc_vec3_sub(x.pos, A)) + (float)(0.08 * sim_gauss()), 0.08f);
+        }
+        if (flow) {
+            /* the flow sensor integrates the model of fc_ekf_flow.c over 10 ms */
+            fc_mat3 R = fc_quat_to_mat3(x.q);
+            fc_vec3 vb = fc_mat3_tmulv(R, x.vel);
+            float s = p->flow_npix * 1e-3f / p->flow_fov, ca = R.m[2][2], z = x.pos.z > 0.01f ? x.pos.z : 0.01f;
+            acc_flow[0] += s * (vb.x * ca / z - x.omega.y);
+            acc_flow[1] += s * (vb.y * ca / z + x.omega.x);
+            if (k % 10 == 0) {
+                fc_core_feed_flow(&core, *t, acc_flow[0] + (float)(0.3 * sim_gauss()),
+                                  acc_flow[1] + (float)(0.3 * sim_gauss()), 0.01f);
+                acc_flow[0] = acc_flow[1] = 0;
+                float h = x.pos.z / (ca > 0.2f ? ca : 0.2f); /* tilt below half the cone mostly */
+                fc_core_feed_laser(&core, *t, h + (float)(0.003 * sim_gauss()));
+            }
+        }
+        fc_core_heartbeat(&core, *t);
+        fc_core_tick(&core, *t);
+        if (se_track) {
+            fc_estimate e;
+            fc_core_estimate(&core, &e);
+            fc_vec3 d = fc_vec3_sub(fc_core_setpoint(&core)->pos, x.pos);
+            fc_vec3 de = fc_vec3_sub(e.pos, x.pos);
+            *se_track += fc_vec3_dot(d, d);
+            *se_est += fc_vec3_dot(de, de);
+            (*n)++;
+        }
+        sim_step(&body, p, fc_core_motors(&core)->omega, 1e-3, 10);
+    }
+}
+
+static void test_uwb_flight(void) {
+    const fc_params *p = fc_params_crazyflie2();
+    fc_core_init(&core, p);
+    sim_init(&body, 0.2, -0.3, 0.0);
+    fc_core_set_initial_position(&core, fc_vec3_make(0.2f, -0.3f, 0.0f));
+    uint64_t t = 0;
+    run_sensed(p, &t, 1.0, 0, 0, 0, 0); /* on the ground: the filter settles */
+    CHECK(fc_core_arm(&core, t) == FC_OK);
+    CHECK(fc_core_takeoff(&core, t, 1.0f, 2.0f) == FC_OK);
+    run_sensed(p, &t, 3.0, 0, 0, 0, 0);
+    fc_piece pc;
+    fc_estimate e;
+    fc_core_estimate(&core, &e);
+    fc_piece_rest_to_rest(&pc, fc_core_setpoint(&core)->pos, fc_vec3_make(1.0f, 0.5f, 1.2f), 0.0f, 3.0f);
+    CHECK(fc_core_write_pieces(&core, 0, &pc, 1) == FC_OK);
+    CHECK(fc_core_define_trajectory(&core, 0, 1) == FC_OK);
+    CHECK(fc_core_start_trajectory(&core, t, t, 1.0f) == FC_OK);
+    double st = 0, se = 0;
+    int n = 0;
+    run_sensed(p, &t, 8.0, 0, &st, &se, &n);
+    printf("closed loop UWB TOA: tracking rmse %.3f m, estimate rmse %.3f m\n", sqrt(st / n), sqrt(se / n));
+    CHECK(sqrt(se / n) < 0.1);
+    CHECK(sqrt(st / n) < 0.15);
+    CHECK_NEAR(body.p[0], 1.0, 0.2);
+    CHECK_NEAR(body.p[2], 1.2, 0.2);
+}
+
+static void test_flow_laser_hover(void) {
+    const fc_params *p = fc_params_crazyflie2();
+    fc_core_init(&core, p);
+    sim_init(&body, 0.0, 0.0, 0.0);
+    uint64_t t = 0;
+    run_sensed(p, &t, 0.5, 1, 0, 0, 0);
+    CHECK(fc_core_arm(&core, t) == FC_OK);
+    CHECK(fc_core_takeoff(&core, t, 1.0f, 2.0f) == FC_OK);
+    double st = 0, se = 0;
+    int n = 0;
+    run_sensed(p, &t, 12.0, 1, &st, &se, &n);
+    fc_estimate e;
+    fc_core_estimate(&core, &e);
+    printf("closed loop flow+laser: at (%.3f, %.3f, %.3f), estimate z %.3f, tracking rmse %.3f m\n", body.p[0],
+           body.p[1], body.p[2], e.pos.z, sqrt(st / n));
+    CHECK(fc_core_mode(&core) == FC_MODE_HOVER);
+    CHECK_NEAR(body.p[2], 1.0, 0.05);
+    CHECK_NEAR(e.pos.z, body.p[2], 0.03);
+    CHECK(hypot(body.p[0], body.p[1]) < 0.5); /* drifts, but bounded (6.60) */
+}
+
+TEST_MAIN("closed_loop", test_uwb_flight, test_flow_laser_hover, test_takeoff_circle_land_se3, test_lateral_error_corrected, test_pid_hover,
           test_emergency_stops_motors)

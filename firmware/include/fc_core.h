@@ -46,10 +46,11 @@ typedef struct {
     fc_state state;       /* what the controller used on the last tick */
     fc_state truth;       /* injected true state (FC_ESTIMATOR_PERFECT) */
     int use_truth;
-    /* Latest IMU sample, applied by the next tick's prediction. */
-    fc_vec3 imu_gyro, imu_acc;
+    /* IMU samples since the last tick, averaged into the next tick's prediction. */
+    fc_vec3 imu_gyro, imu_acc;     /* the last sample */
+    fc_vec3 imu_sum_gyro, imu_sum_acc;
     uint64_t imu_t_us;
-    int imu_fresh;
+    int imu_fresh;                 /* samples in the sums */
     uint64_t now_us;      /* time of the last tick */
     uint32_t ticks;
 } fc_core;
@@ -60,7 +61,10 @@ void fc_core_init(fc_core *c, const fc_params *params);
 /* Sets the estimator's position (e.g. the known start pad) with its initial covariance. */
 void fc_core_set_initial_position(fc_core *c, fc_vec3 pos);
 
-/* ---- sensors (any combination, any rate; each sample carries its own time) ---- */
+/* ---- sensors (any combination, any rate; each sample carries its own time) ----
+ * IMU samples are averaged and integrated by the next fc_core_tick (up to the last
+ * sample's time). Position-type measurements are applied at once, as scalar updates
+ * to the estimate of the last tick (at 1 kHz the latency is below 1 ms). */
 /* IMU: gyro rad/s (body), accelerometer m/s^2 specific force (body; +g on z at rest). */
 void fc_core_feed_imu(fc_core *c, uint64_t t_us, fc_vec3 gyro, fc_vec3 acc);
 /* Motion-capture position (world), standard deviation sigma (m; <= 0: params). */

@@ -37,7 +37,9 @@ void fc_core_feed_imu(fc_core *c, uint64_t t_us, fc_vec3 gyro, fc_vec3 acc) {
     c->imu_gyro = gyro;
     c->imu_acc = acc;
     c->imu_t_us = t_us;
-    c->imu_fresh = 1;
+    c->imu_sum_gyro = fc_vec3_add(c->imu_sum_gyro, gyro);
+    c->imu_sum_acc = fc_vec3_add(c->imu_sum_acc, acc);
+    c->imu_fresh++;
 }
 
 int fc_core_feed_mocap(fc_core *c, uint64_t t_us, fc_vec3 pos, float sigma) {
@@ -125,9 +127,13 @@ void fc_core_tick(fc_core *c, uint64_t now_us) {
     const fc_params *p = c->params;
     c->now_us = now_us;
     c->ticks++;
-    if (c->imu_fresh) {
-        fc_ekf_predict(&c->ekf, c->imu_gyro, c->imu_acc, c->imu_t_us);
-        fc_madgwick_update(&c->ahrs, c->imu_gyro, c->imu_acc, c->imu_t_us);
+    if (c->imu_fresh > 0) {
+        float inv = 1.0f / (float)c->imu_fresh;
+        fc_vec3 g = fc_vec3_scale(c->imu_sum_gyro, inv), a = fc_vec3_scale(c->imu_sum_acc, inv);
+        fc_ekf_predict(&c->ekf, g, a, c->imu_t_us);
+        fc_madgwick_update(&c->ahrs, g, a, c->imu_t_us);
+        c->imu_sum_gyro = fc_vec3_make(0.0f, 0.0f, 0.0f);
+        c->imu_sum_acc = fc_vec3_make(0.0f, 0.0f, 0.0f);
         c->imu_fresh = 0;
     }
     if (c->use_truth) {
@@ -162,10 +168,17 @@ void fc_core_estimate(const fc_core *c, fc_estimate *out) {
     float var[FC_EKF_N];
     fc_ekf_variances(&c->ekf, var);
     out->t_us = c->use_truth ? c->now_us : c->ekf.t_us;
-    out->pos = c->state.pos;
-    out->vel = c->state.vel;
-    out->q = c->state.q;
-    out->omega = c->state.omega;
+    if (c->use_truth) {
+        out->pos = c->truth.pos;
+        out->vel = c->truth.vel;
+        out->q = c->truth.q;
+        out->omega = c->truth.omega;
+    } else { /* the filter now, including updates since the last tick */
+        out->pos = c->ekf.p;
+        out->vel = c->ekf.v;
+        out->q = c->ekf.q;
+        out->omega = fc_vec3_sub(c->imu_gyro, c->ahrs.bias);
+    }
     for (int i = 0; i < 3; i++) {
         out->pos_var[i] = c->use_truth ? 0.0f : var[FC_EKF_P + i];
         out->vel_var[i] = c->use_truth ? 0.0f : var[FC_EKF_V + i];

@@ -1,0 +1,113 @@
+"""`gcs bench tsp`: the job-ordering solvers on the thesis's Table 3.1 setup.
+
+50 seeded random instances per N, cities uniform in [1, 100]^2, closed tours, no
+priorities (as Table 3.1); per N and solver the mean cost, the mean gap to a reference
+(exact Held-Karp up to N = 13, above that LKH through `elkai` when installed, else the
+best of several long ILS runs), the optimal fraction and the median time. The thesis
+GA rows sit beside the numbers printed in Table 3.1. A second table runs the default
+solver with three priority classes and checks the class order in every instance.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from gcs.planning import tsp
+
+NAME = "tsp"
+HELP = "job ordering: default ILS vs the thesis GA vs exact/LKH references (Table 3.1 setup)"
+SIZES = (7, 10, 13, 20, 30, 50, 100, 200)
+# Table 3.1: N -> (t GA [s], J GA [m], J BnB [m])
+THESIS_TABLE_3_1 = {
+    7: (0.0849, 238, 238), 8: (0.0913, 266, 266), 9: (0.0985, 278, 278), 10: (0.1106, 292, 292),
+    11: (0.1138, 300, 300), 12: (0.1324, 305, 305), 13: (0.1402, 326, 326), 20: (0.3155, 401, None),
+    30: (1.4472, 504, None), 40: (4.5259, 563, None), 50: (10.9911, 621, None),
+}
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--instances", type=int, default=50, help="random instances per N (default 50)")
+    p.add_argument("--sizes", type=str, default=",".join(map(str, SIZES)), help="comma-separated N")
+    p.add_argument("--seed", type=int, default=2017)
+
+
+def _lkh(c):
+    try:
+        import elkai
+    except ImportError:
+        return None
+    d = np.rint(c * 1000).astype(int).tolist()  # LKH works on integers: mm resolution
+    t = elkai.DistanceMatrix(d).solve_tsp(runs=3)
+    return float(sum(c[a, b] for a, b in zip(t[:-1], t[1:])))
+
+
+def run(args) -> dict:
+    sizes = [int(s) for s in str(args.sizes).split(",") if s]
+    rng = np.random.default_rng(args.seed)
+    tsp.warm_up()
+    rows, prio_rows = [], []
+    ref_kind = {}
+    for N in sizes:
+        inst = [tsp.euclidean_cost(rng.uniform(1, 100, (N, 2))) for _ in range(args.instances)]
+        refs = []
+        for k, c in enumerate(inst):
+            if N <= 13:
+                refs.append(tsp.held_karp(c).cost)
+                ref_kind[N] = "held-karp (exact)"
+            else:
+                r = _lkh(c)
+                if r is None:
+                    r = min(tsp.ils(c, seed=s, iterations=200 * N).cost for s in range(4))
+                    ref_kind[N] = "best of 4 long ILS runs"
+                else:
+                    ref_kind[N] = "LKH (elkai, 3 runs)"
+                refs.append(r)
+        refs = np.array(refs)
+        for solver in ("ils", "thesis-ga"):
+            costs, ms, gens = [], [], []
+            for k, c in enumerate(inst):
+                r = tsp.solve(c, solver=solver, seed=k)
+                costs.append(r.cost)
+                ms.append(r.solve_ms)
+                gens.append(r.generations)
+            costs = np.array(costs)
+            gap = costs / refs - 1.0
+            row = {
+                "n": N, "solver": solver, "instances": len(inst), "mean_cost": round(float(costs.mean()), 3),
+                "mean_reference": round(float(refs.mean()), 3), "reference": ref_kind[N],
+                "mean_gap_pct": round(100 * float(gap.mean()), 4), "max_gap_pct": round(100 * float(gap.max()), 4),
+                "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3), "median_ms": round(float(np.median(ms)), 3),
+            }
+            if solver == "thesis-ga":
+                row["median_generations"] = int(np.median(gens))
+                if N in THESIS_TABLE_3_1:
+                    t_ga, j_ga, j_bnb = THESIS_TABLE_3_1[N]
+                    row["thesis_mean_cost"] = j_ga
+                    row["thesis_mean_s"] = t_ga
+                    row["thesis_bnb_mean_cost"] = j_bnb
+            rows.append(row)
+        if N >= 10:
+            ok, gaps, ms = 0, [], []
+            for k, c in enumerate(inst):
+                prio = list(np.random.default_rng(k).integers(1, 4, N - 1))
+                r = tsp.ils(c, prio, seed=k)
+                ok += tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, N)})
+                ms.append(r.solve_ms)
+                if N <= 13:
+                    gaps.append(r.cost / tsp.held_karp(c, prio).cost - 1)
+            pr = {"n": N, "classes": 3, "class_order_held": f"{ok}/{len(inst)}", "median_ms": round(float(np.median(ms)), 3)}
+            if gaps:
+                pr["optimal_fraction_vs_held_karp"] = round(float(np.mean(np.array(gaps) <= 1e-9)), 3)
+            prio_rows.append(pr)
+    return {
+        "setup": f"{args.instances} seeded instances per N (seed {args.seed}), uniform in [1,100]^2, closed tours, "
+                 "no priorities (thesis Table 3.1); times are single-threaded solve times after JIT warm-up",
+        "ils_iterations": "max(200, 25 N) segment-local double-bridge kicks",
+        "thesis_ga": "population 2N+60 rounded up to a multiple of 4, eps_h 0.9, eps_d 0.01, window >= 50 generations "
+                     "(repaired (3.35); the printed rule stops at generation 0)",
+        "rows": rows,
+        "priorities": prio_rows,
+        "vehicle_params": "none (pure ordering benchmark)",
+    }

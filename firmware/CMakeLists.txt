@@ -34,6 +34,27 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_test(NAME ${test_name} COMMAND ${test_name}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
   endforeach()
+  # The same tests once more with AddressSanitizer and UBSan over the core's sources:
+  # a read outside a fixed buffer (e.g. the trajectory memory) fails them.
+  include(CheckCSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS "-fsanitize=address,undefined")
+  set(CMAKE_REQUIRED_LINK_OPTIONS "-fsanitize=address,undefined")
+  check_c_source_compiles("int main(void){return 0;}" FC_HAVE_SANITIZERS)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(FC_HAVE_SANITIZERS)
+    foreach(name test_traj test_core test_ekf test_commander test_ekf_models)
+      add_executable(${name}_asan ${CMAKE_CURRENT_SOURCE_DIR}/tests/${name}.c ${FC_CORE_SOURCES})
+      target_include_directories(${name}_asan PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                 ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+      target_compile_options(${name}_asan PRIVATE -fsanitize=address,undefined
+                             -fno-sanitize-recover=all -fno-math-errno -g -O1)
+      target_link_options(${name}_asan PRIVATE -fsanitize=address,undefined)
+      target_link_libraries(${name}_asan PRIVATE m)
+      add_test(NAME ${name}_asan COMMAND ${name}_asan WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
+    endforeach()
+  endif()
+
   # The benchmark driver of `gcs bench firmware` (not a test).
   add_executable(fc_bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/fc_bench.c)
   target_link_libraries(fc_bench PRIVATE fc_core m)

@@ -11,7 +11,10 @@
  * Algorithm 2 adds the enforced symmetry; "check boundedness of P_k on each correction,
  * resetting the filter if necessary" (6.2) is made concrete here: the diagonal is
  * floored at var_min, correlations are clipped to |P_ij| <= sqrt(P_ii P_jj), and a
- * non-finite entry or a diagonal above var_max resets P to its initial value. */
+ * non-finite entry or a diagonal above var_max resets P to its initial value.
+ * After each scalar update the attitude error is folded into q and zeroed; the exact
+ * reset would also map P by (I - [e/2]x) on the attitude block, which we omit: e is
+ * small after one scalar update (the usual first-order approximation). */
 #include "fc_ekf.h"
 
 #include <math.h>

@@ -42,26 +42,8 @@ GROUND_SYSID = 255
 
 # --------------------------------------------------------------- frames (NED/FRD -> ENU/FLU)
 
-try:  # the ground side's one place for wire-frame conversions
-    from gcs.link.frames import ned_to_enu, quat_ned_frd_to_enu_flu, yaw_ned_to_enu
-except ImportError:  # gcs.link not there yet: the same fixed rotations, written here
-    from gcs.model.rotation import quat_multiply
-
-    _S = math.sqrt(0.5)
-    _Q_ENU_NED = np.array([0.0, _S, _S, 0.0])  # pi about (x + y)/sqrt 2: NED -> ENU
-    _Q_FRD_FLU = np.array([0.0, 1.0, 0.0, 0.0])  # pi about x: FLU -> FRD
-
-    def ned_to_enu(v):
-        v = np.asarray(v, dtype=float)
-        return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
-
-    def quat_ned_frd_to_enu_flu(q):
-        out = quat_multiply(quat_multiply(_Q_ENU_NED, np.asarray(q, dtype=float)), _Q_FRD_FLU)
-        return out if out[0] >= 0 else -out
-
-    def yaw_ned_to_enu(yaw):
-        y = math.pi / 2 - yaw
-        return math.atan2(math.sin(y), math.cos(y))
+# The ground side's one place for wire-frame conversions.
+from gcs.link.frames import frd_to_flu, ned_to_enu, quat_ned_frd_to_enu_flu, yaw_ned_to_enu  # noqa: E402
 
 
 # --------------------------------------------------------------- schemas
@@ -221,7 +203,7 @@ def export(tlog_path, out_path, module=None, progress: bool | None = None) -> di
                 p = ned_to_enu([msg.x, msg.y, msg.z])
                 v = ned_to_enu([msg.vx, msg.vy, msg.vz])
                 q = quat_ned_frd_to_enu_flu(list(msg.q))
-                rates = np.array([msg.rollspeed, -msg.pitchspeed, -msg.yawspeed])  # FRD -> FLU
+                rates = frd_to_flu([msg.rollspeed, msg.pitchspeed, msg.yawspeed])
                 yaw = math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
                 cov = list(msg.pose_covariance)
                 std = ([math.sqrt(max(cov[6], 0)), math.sqrt(max(cov[0], 0)), math.sqrt(max(cov[11], 0))]

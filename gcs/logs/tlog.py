@@ -10,8 +10,12 @@ directions, prefixed by a big-endian uint64 of microseconds since the Unix epoch
   byte offset. A record cut short at the end of the file (a recorder stopped
   mid-write) is reported, not raised.
 - `decode` yields pymavlink messages, decoded with the project's dialect
-  (gcs.link.dialect) when it is there, else with pymavlink's common dialect; frames
-  whose CRC does not check are yielded with `msg=None` and counted.
+  (gcs.link.dialect); frames whose CRC does not check are yielded with `msg=None` and
+  counted.
+
+gcs.link.tlog (the link's recorder) has its own small writer and reader; this module
+adds exclusive creation (no log is ever overwritten), fresh per-flight names, framing
+errors that name the byte, truncated-tail handling and decode statistics.
 """
 
 from __future__ import annotations
@@ -93,49 +97,12 @@ def iter_records(path, stats: Stats | None = None) -> Iterator[Record]:
         i += 8 + length
 
 
-_REPO = Path(__file__).resolve().parents[2]
-_dialect = None
-
-
 def load_dialect():
-    """The pymavlink module of the project's dialect (firmware/mavlink/gcs.xml).
+    """The pymavlink module of the project's dialect (firmware/mavlink/gcs.xml), as
+    gcs.link.dialect loads (and if need be generates) it."""
+    from gcs.link import dialect
 
-    gcs.link.dialect loads it when gcs.link is there; otherwise the module the firmware
-    build generates (build/firmware/mavlink/python/gcs_mavlink.py) is used, generated
-    here with the same script when missing; pymavlink's common dialect is the last
-    resort (it decodes every standard message, the gcs messages come out as unknown)."""
-    global _dialect
-    if _dialect is not None:
-        return _dialect
-    try:
-        from gcs.link import dialect
-    except ImportError:
-        dialect = None
-    if dialect is not None:
-        _dialect = dialect.load()
-        return _dialect
-    import importlib.util
-    import subprocess
-    import sys
-
-    gen = _REPO / "firmware" / "mavlink" / "generate.py"
-    out = Path(os.environ.get("GCS_MAVLINK_DIR", _REPO / "build" / "firmware" / "mavlink"))
-    mod_path = out / "python" / "gcs_mavlink.py"
-    if gen.exists():
-        xml = gen.parent / "gcs.xml"
-        if not mod_path.exists() or mod_path.stat().st_mtime < max(xml.stat().st_mtime, gen.stat().st_mtime):
-            subprocess.run([sys.executable, str(gen), "--out", str(out)], check=True, capture_output=True)
-        if "gcs_mavlink" not in sys.modules:
-            spec = importlib.util.spec_from_file_location("gcs_mavlink", mod_path)
-            mod = importlib.util.module_from_spec(spec)
-            sys.modules["gcs_mavlink"] = mod
-            spec.loader.exec_module(mod)
-        _dialect = sys.modules["gcs_mavlink"]
-        return _dialect
-    from pymavlink.dialects.v20 import common
-
-    _dialect = common
-    return _dialect
+    return dialect.load()
 
 
 def new_decoder(module=None):

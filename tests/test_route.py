@@ -88,3 +88,24 @@ def test_order_cli_json(capsys):
     assert main(["order", "missions/demo.json", "--solver", "held-karp", "--json"]) == 0
     exact = json.loads(capsys.readouterr().out)
     assert exact["length_m"] == pytest.approx(doc["length_m"], rel=1e-9)
+
+
+def test_cli_solver_names_match_library():
+    from gcs.commands import order as order_cmd
+    from gcs.commands import plan as plan_cmd
+    from gcs.planning import tsp
+
+    assert order_cmd.SOLVERS == plan_cmd.SOLVERS == tsp.SOLVERS
+    assert order_cmd.DEFAULT_SOLVER == tsp.DEFAULT_SOLVER
+
+
+def test_order_thesis_blocked_edges_cli(capsys):
+    assert main(["order", "missions/scatter30.json", "--edges", "blocked", "--solver", "thesis-ga", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["order"]) == 30
+    assert main(["order", "missions/scatter30.json", "--json"]) == 0
+    routed = json.loads(capsys.readouterr().out)
+    assert routed["length_m"] <= doc["length_m"] + 1e-9  # routes are never longer than blocked lines
+    # with low tables most straight lines are blocked: the thesis cost is infinite
+    assert main(["order", "missions/two_tables.json", "--edges", "blocked"]) == 2
+    assert "infinite" in capsys.readouterr().err

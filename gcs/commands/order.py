@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from gcs import mission as mission_io
 from gcs.cli import print_json
-from gcs.planning import tsp
-from gcs.planning.order import EDGE_MODES, order_mission
+
+# literal so that `gcs --help` does not import numba; tests check it against tsp.SOLVERS
+SOLVERS = ("ils", "thesis-ga", "held-karp")
+DEFAULT_SOLVER = "ils"
 
 
 def register(sub) -> None:
@@ -20,10 +21,10 @@ def register(sub) -> None:
         epilog="example: gcs order missions/demo.json --json",
     )
     p.add_argument("mission", help="mission file (version 1 JSON)")
-    p.add_argument("--solver", choices=tsp.SOLVERS, default=tsp.DEFAULT_SOLVER)
+    p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
     p.add_argument("--seed", type=int, default=0, help="random seed of the heuristics")
     p.add_argument(
-        "--edges", choices=EDGE_MODES, default="route",
+        "--edges", choices=("route", "blocked"), default="route",
         help="edge cost: shortest route around obstacles (default) or the thesis's "
         "straight line with infinite cost when blocked",
     )
@@ -32,6 +33,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from gcs import mission as mission_io
+    from gcs.planning.order import order_mission
+
     m = mission_io.load(args.mission)
     o = order_mission(m, solver=args.solver, seed=args.seed, edges=args.edges)
     doc = {

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from gcs import mission as mission_io
 from gcs.cli import print_json
-from gcs.planning import tsp
-from gcs.planning.plan import plan_mission
-from gcs.trajectory import write_csv
+
+# literal so that `gcs --help` does not import numba; tests check it against tsp.SOLVERS
+SOLVERS = ("ils", "thesis-ga", "held-karp")
+DEFAULT_SOLVER = "ils"
 
 
 def register(sub) -> None:
@@ -21,7 +21,7 @@ def register(sub) -> None:
     )
     p.add_argument("mission", help="mission file (version 1 JSON)")
     p.add_argument("-o", "--output", required=True, help="trajectory CSV to write (atomically)")
-    p.add_argument("--solver", choices=tsp.SOLVERS, default=tsp.DEFAULT_SOLVER, help="job-ordering solver")
+    p.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER, help="job-ordering solver")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(func=run)
@@ -29,6 +29,10 @@ def register(sub) -> None:
 
 def run(args) -> int:
     import time
+
+    from gcs import mission as mission_io
+    from gcs.planning.plan import plan_mission
+    from gcs.trajectory import write_csv
 
     t0 = time.perf_counter()
     m = mission_io.load(args.mission)

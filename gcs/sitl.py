@@ -25,6 +25,8 @@ import subprocess
 import sys
 import threading
 import time
+
+import numpy as np
 from pathlib import Path
 
 from gcs.errors import InputError
@@ -32,6 +34,16 @@ from gcs.link import transport
 
 REPO = Path(__file__).resolve().parents[1]
 SENSORS = ("perfect", "uwb-toa", "uwb-tdoa", "mocap", "flow-laser")
+
+# SE(3) gains the SITL gives the core by default (a copy of the named set with these
+# values; the core's code is unchanged). Workaround, to be replaced by the core's own
+# retune: the named sets' attitude gains KR 0.06, Kw 0.00025 (thesis 5.3, on the real
+# vehicle in the Crazyflie firmware's units) make, with I = 1.66e-5 kg m^2, an attitude
+# loop of omega_n = sqrt(KR / I) = 60 rad/s and damping Kw / (2 sqrt(KR I)) = 0.125,
+# which any rotor lag of 5 ms or more destabilises (measured: the circle diverges with
+# tau_rotor = 5 ms). These give omega_n = 25 rad/s, damping 0.8 (attitude) and
+# omega_n = 5.1 rad/s, damping 0.9 (position), with the 15 ms rotor lag of the physics.
+SITL_GAINS = {"se3_kr": 0.0104, "se3_kw": 0.00066, "se3_kp": 0.7, "se3_kv": 0.25}
 
 
 def sitl_binary() -> Path:
@@ -103,7 +115,8 @@ class SitlProcess:
     def __init__(self, vehicle_id: int, remote_port: int, *, sensors: str = "perfect",
                  params: str = "crazyflie2", home=(0.0, 0.0, 0.0), lockstep: bool = False,
                  seed: int = 1, key_file: str | None = None, telemetry_hz: float = 50.0,
-                 clock_offset_us: int = 0):
+                 clock_offset_us: int = 0, rotor_tau: float | None = None,
+                 overrides: dict | None = None):
         if sensors not in SENSORS:
             raise InputError(f"--sensors: {sensors!r} is not one of {', '.join(SENSORS)}")
         args = [str(sitl_binary()), "--id", str(vehicle_id), "--remote-port", str(remote_port),
@@ -112,6 +125,12 @@ class SitlProcess:
                 "--clock-offset-us", str(int(clock_offset_us))]
         if lockstep:
             args.append("--lockstep")
+        if rotor_tau:
+            args += ["--rotor-tau", str(rotor_tau)]
+        if overrides is None:
+            overrides = SITL_GAINS
+        for k, v in overrides.items():
+            args += ["--param", f"{k}={v}"]
         if key_file:
             args += ["--key-file", str(key_file)]
         self.vehicle_id = vehicle_id
@@ -221,7 +240,7 @@ class LockstepClock:
 
     def wait(self, seconds: float) -> None:
         """Advance simulated time by `seconds` (in steps, with the before_step hook)."""
-        end = self.t_us + int(seconds * 1e6)
+        end = self.t_us + -(-int(seconds * 1e6) // 1000) * 1000  # whole ticks, rounded up
         step = 20_000
         while self.t_us < end:
             if self.before_step:
@@ -238,7 +257,7 @@ class Simulation:
     def __init__(self, n: int = 1, *, sensors: str = "perfect", params: str = "crazyflie2",
                  lockstep: bool = True, loss: float = 0.0, key_file: str | None = None,
                  homes=None, seed: int = 1, telemetry_hz: float = 50.0, endpoint: str | None = None,
-                 ids=None):
+                 ids=None, rotor_tau: float | None = None, overrides: dict | None = None):
         if n < 1:
             raise InputError("--vehicles: at least 1")
         self.n = n
@@ -246,7 +265,8 @@ class Simulation:
         self.homes = [tuple(h) for h in homes] if homes else [(float(i), 0.0, 0.0) for i in range(n)]
         self.endpoint = endpoint or f"tcp/127.0.0.1:{transport.free_port()}"
         self.kw = dict(sensors=sensors, params=params, lockstep=lockstep, key_file=key_file,
-                       telemetry_hz=telemetry_hz)
+                       telemetry_hz=telemetry_hz, rotor_tau=rotor_tau,
+                       overrides=overrides)
         self.loss = loss
         self.seed = seed
         self.lockstep = lockstep
@@ -293,3 +313,80 @@ class Simulation:
             b.stop()
         if isinstance(self.clock, LockstepClock):
             self.clock.close()
+
+
+# ---- the circle of Figure 5.7 -------------------------------------------------------
+
+
+def _septic_step(u: np.ndarray) -> np.ndarray:
+    """s(u) and its first three derivatives: the C^3 smooth step 35u^4 - 84u^5 + 70u^6
+    - 20u^7 from 0 to 1 on [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    s = 35 * u**4 - 84 * u**5 + 70 * u**6 - 20 * u**7
+    s1 = 140 * u**3 - 420 * u**4 + 420 * u**5 - 140 * u**6
+    s2 = 420 * u**2 - 1680 * u**3 + 2100 * u**4 - 840 * u**5
+    return s, s1, s2
+
+
+def circle_trajectory(radius: float = 1.0, omega: float = 2.0, height: float = 1.0,
+                      laps: float = 1.0, ramp_s: float = 2.0, approach_s: float = 2.0,
+                      piece_s: float = 0.25, center=(0.0, 0.0)):
+    """The circle of Figure 5.7 (section 5.3): (x, y) = (cos 2t, sin 2t), z = 1 m, here
+    ramped in and out: the angular rate rises from 0 to `omega` over `ramp_s` with a C^3
+    smooth step, holds for `laps` laps, and falls back to 0; before it the vehicle flies
+    from the centre (where it takes off) to (radius, 0), after it back to the centre.
+    Returns a gcs.trajectory.Trajectory of POLY7 pieces (derivatives 0..3 matched at
+    every knot)."""
+    from gcs.trajectory import Trajectory, from_function, hermite_piece
+
+    cx, cy = center
+    # theta(t): ramp up [0, Tr], constant [Tr, Tr + Th], ramp down [.., 2 Tr + Th]
+    Tr = ramp_s
+    theta_ramp = omega * Tr * 0.5  # integral of omega s(t/Tr) over the ramp = omega Tr / 2
+    Th = max(0.0, (2 * np.pi * laps - 2 * theta_ramp) / omega)
+    T = 2 * Tr + Th
+
+    def theta_derivs(t):
+        # returns theta, theta', theta'', theta'''
+        if t <= Tr:
+            u = t / Tr
+            s, s1, s2 = _septic_step(np.array(u))
+            # integral of s: 7u^5 - 14u^6 + 10u^7 - 2.5u^8
+            I = 7 * u**5 - 14 * u**6 + 10 * u**7 - 2.5 * u**8
+            return np.array([omega * Tr * I, omega * s, omega * s1 / Tr, omega * s2 / Tr**2])
+        if t <= Tr + Th:
+            return np.array([theta_ramp + omega * (t - Tr), omega, 0.0, 0.0])
+        # ramp down: mirror of the ramp up
+        tau = T - t
+        u = tau / Tr
+        s, s1, s2 = _septic_step(np.array(u))
+        I = 7 * u**5 - 14 * u**6 + 10 * u**7 - 2.5 * u**8
+        total = 2 * theta_ramp + omega * Th
+        return np.array([total - omega * Tr * I, omega * s, -omega * s1 / Tr, omega * s2 / Tr**2])
+
+    def f(t):
+        th, d1, d2, d3 = theta_derivs(float(t))
+        c, s = np.cos(th), np.sin(th)
+        x = [radius * c, -radius * s * d1, -radius * c * d1**2 - radius * s * d2,
+             radius * s * d1**3 - 3 * radius * c * d1 * d2 - radius * s * d3]
+        y = [radius * s, radius * c * d1, -radius * s * d1**2 + radius * c * d2,
+             -radius * c * d1**3 - 3 * radius * s * d1 * d2 + radius * c * d3]
+        out = np.zeros((4, 4))
+        out[:, 0] = x
+        out[:, 1] = y
+        out[0, 0] += cx
+        out[0, 1] += cy
+        out[0, 2] = height
+        return out
+
+    n = max(1, int(np.ceil(T / piece_s)))
+    circle = from_function(f, np.linspace(0.0, T, n + 1))
+    centre = np.zeros((4, 4))
+    centre[0] = [cx, cy, height, 0.0]
+    start = f(0.0)
+    end = f(T)
+    a = hermite_piece(centre, start, approach_s)
+    b = hermite_piece(end, centre, approach_s)
+    durations = np.r_[approach_s, circle.durations, approach_s]
+    coeffs = np.concatenate([a[None], circle.coeffs, b[None]])
+    return Trajectory(durations, coeffs)

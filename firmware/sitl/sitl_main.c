@@ -63,6 +63,9 @@ typedef struct {
     uint64_t clock_offset_us;
     int lockstep;
     double free_run_s;
+    double rotor_tau;
+    const char *param_overrides[16];
+    int n_overrides;
 } options;
 
 typedef struct {
@@ -151,6 +154,12 @@ static int parse_args(options *o, int argc, char **argv) {
         else if (!strcmp(a, "--telemetry-hz")) { NEED(); o->telemetry_hz = atof(v); }
         else if (!strcmp(a, "--clock-offset-us")) { NEED(); o->clock_offset_us = strtoull(v, 0, 10); }
         else if (!strcmp(a, "--free-run")) { NEED(); o->free_run_s = atof(v); }
+        else if (!strcmp(a, "--rotor-tau")) { NEED(); o->rotor_tau = atof(v); }
+        else if (!strcmp(a, "--param")) {
+            NEED();
+            if (o->n_overrides >= 16) { fprintf(stderr, "sitl: too many --param\n"); return -1; }
+            o->param_overrides[o->n_overrides++] = v;
+        }
         else if (!strcmp(a, "--lockstep")) { o->lockstep = 1; }
         else if (!strcmp(a, "--home")) {
             NEED();
@@ -677,6 +686,39 @@ static void step(sitl *s) {
 
 /* ---- setup ---- */
 
+/* A copy of the named parameter set with NAME=V1[,V2,V3] overrides (controller gains
+ * and estimator noise, for experiments); the core reads it through its pointer, so it
+ * lives in static storage. */
+static fc_params g_params;
+
+static int set_floats(float *dst, int n, const char *val) {
+    float v[3];
+    int k = sscanf(val, "%f,%f,%f", &v[0], &v[1], &v[2]);
+    if (k == 1) {
+        for (int i = 0; i < n; i++) dst[i] = v[0];
+        return 0;
+    }
+    if (k != n) return -1;
+    for (int i = 0; i < n; i++) dst[i] = v[i];
+    return 0;
+}
+
+static int apply_override(fc_params *p, const char *spec) {
+    char name[32];
+    const char *eq = strchr(spec, '=');
+    if (!eq || (size_t)(eq - spec) >= sizeof(name)) return -1;
+    memcpy(name, spec, (size_t)(eq - spec));
+    name[eq - spec] = 0;
+    const char *val = eq + 1;
+    if (!strcmp(name, "se3_kp")) return set_floats(p->se3_kp, 3, val);
+    if (!strcmp(name, "se3_kv")) return set_floats(p->se3_kv, 3, val);
+    if (!strcmp(name, "se3_kr")) return set_floats(p->se3_kr, 3, val);
+    if (!strcmp(name, "se3_kw")) return set_floats(p->se3_kw, 3, val);
+    if (!strcmp(name, "ekf_acc_noise")) return set_floats(&p->ekf_acc_noise, 1, val);
+    if (!strcmp(name, "ekf_gyro_noise")) return set_floats(&p->ekf_gyro_noise, 1, val);
+    return -1;
+}
+
 static int hexval(int c) {
     if (c >= '0' && c <= '9') return c - '0';
     if (c >= 'a' && c <= 'f') return c - 'a' + 10;
@@ -740,17 +782,26 @@ int main(int argc, char **argv) {
     prctl(PR_SET_PDEATHSIG, SIGTERM); /* never outlive the launcher */
     signal(SIGTERM, on_signal);
     signal(SIGINT, on_signal);
-    s->params = fc_params_by_name(s->o.params);
-    if (!s->params) {
+    const fc_params *named = fc_params_by_name(s->o.params);
+    if (!named) {
         fprintf(stderr, "sitl: unknown --params %s\n", s->o.params);
         return 2;
     }
+    g_params = *named;
+    for (int i = 0; i < s->o.n_overrides; i++) {
+        if (apply_override(&g_params, s->o.param_overrides[i]) != 0) {
+            fprintf(stderr, "sitl: bad --param %s\n", s->o.param_overrides[i]);
+            return 2;
+        }
+    }
+    s->params = &g_params;
     int set = sitl_sensor_set_parse(s->o.sensors);
     if (set < 0) {
         fprintf(stderr, "sitl: unknown --sensors %s\n", s->o.sensors);
         return 2;
     }
     sitl_body_params_from(&s->bp, s->params);
+    if (s->o.rotor_tau > 0.0) s->bp.tau_rotor = s->o.rotor_tau;
     sitl_body_init(&s->body, s->o.home);
     sitl_sensors_init(&s->sens, (sitl_sensor_set)set, s->params, s->o.seed * 7919u + (uint64_t)s->o.id);
     fc_core_init(&s->core, s->params);

@@ -43,6 +43,28 @@ def _lkh(c):
     return float(sum(c[a, b] for a, b in zip(t[:-1], t[1:])))
 
 
+def _lkh_classes(c, prio):
+    """LKH on the ATSP that allows only class-order transitions (same class, k -> k+1,
+    last class -> start) and charges a large penalty for any other edge: with it the
+    best tour keeps the class order, so LKH gives a reference for priorities."""
+    try:
+        import elkai
+    except ImportError:
+        return None
+    cls = np.r_[0, prio]
+    K = cls.max()
+    ok = (cls[None] == cls[:, None]) | (cls[None] == cls[:, None] + 1) | ((cls[:, None] == K) & (cls[None] == 0))
+    cc = np.where(ok, c, c + 20000.0)
+    np.fill_diagonal(cc, 0.0)
+    t = elkai.DistanceMatrix(np.rint(cc * 100).astype(int).tolist()).solve_tsp(runs=3)[:-1]
+    i = t.index(0)
+    t = t[i:] + t[:i]
+    order = t[1:]
+    if not tsp.is_class_ordered(order, {v: prio[v - 1] for v in range(1, len(c))}):
+        return None
+    return float(sum(c[a, b] for a, b in zip(t, t[1:] + [0])))
+
+
 def run(args) -> dict:
     sizes = [int(s) for s in str(args.sizes).split(",") if s]
     rng = np.random.default_rng(args.seed)
@@ -92,19 +114,24 @@ def run(args) -> dict:
             ok, gaps, ms = 0, [], []
             for k, c in enumerate(inst):
                 prio = list(np.random.default_rng(k).integers(1, 4, N - 1))
-                r = tsp.ils(c, prio, seed=k)
+                r = tsp.solve(c, prio, seed=k)  # the default solver
                 ok += tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, N)})
                 ms.append(r.solve_ms)
-                if N <= 13:
-                    gaps.append(r.cost / tsp.held_karp(c, prio).cost - 1)
-            pr = {"n": N, "classes": 3, "class_order_held": f"{ok}/{len(inst)}", "median_ms": round(float(np.median(ms)), 3)}
+                ref_c = tsp.held_karp(c, prio).cost if N <= 13 else _lkh_classes(c, prio)
+                if ref_c is not None:
+                    gaps.append(r.cost / ref_c - 1)
+            pr = {"n": N, "solver": tsp.DEFAULT_SOLVER, "classes": 3, "class_order_held": f"{ok}/{len(inst)}", "median_ms": round(float(np.median(ms)), 3)}
             if gaps:
-                pr["optimal_fraction_vs_held_karp"] = round(float(np.mean(np.array(gaps) <= 1e-9)), 3)
+                g = np.array(gaps)
+                pr["reference"] = "held-karp (exact)" if N <= 13 else "LKH on the class-order ATSP"
+                pr["mean_gap_pct"] = round(100 * float(g.mean()), 4)
+                pr["max_gap_pct"] = round(100 * float(g.max()), 4)
+                pr["optimal_fraction"] = round(float(np.mean(g <= 1e-9)), 3)
             prio_rows.append(pr)
     return {
         "setup": f"{args.instances} seeded instances per N (seed {args.seed}), uniform in [1,100]^2, closed tours, "
                  "no priorities (thesis Table 3.1); times are single-threaded solve times after JIT warm-up",
-        "ils_iterations": "max(200, 25 N) segment-local double-bridge kicks",
+        "ils_iterations": "max(200, 25 N) kicks (double bridge or reversal inside a priority segment, then exact segment orientation by DP and 2-opt/Or-opt)",
         "thesis_ga": "population 2N+60 rounded up to a multiple of 4, eps_h 0.9, eps_d 0.01, window >= 50 generations "
                      "(repaired (3.35); the printed rule stops at generation 0)",
         "rows": rows,

@@ -5,8 +5,8 @@ from __future__ import annotations
 from gcs.cli import print_json
 
 # literal so that `gcs --help` does not import numba; tests check it against tsp.SOLVERS
-SOLVERS = ("ils", "thesis-ga", "held-karp")
-DEFAULT_SOLVER = "ils"
+SOLVERS = ("auto", "ils", "thesis-ga", "held-karp")
+DEFAULT_SOLVER = "auto"
 
 
 def register(sub) -> None:
@@ -15,8 +15,8 @@ def register(sub) -> None:
         help="order the jobs of a mission (TSP with priorities and obstacles)",
         description="Order a mission's jobs: shortest collision-free routes between jobs "
         "give the edge costs, then a TSP solver visits every priority class before the "
-        "next, from the take-off point (and back, with return_home). Solvers: ils "
-        "(default, iterated 2-opt/Or-opt), thesis-ga (Algorithm 1 of the thesis), "
+        "next, from the take-off point (and back, with return_home). Solvers: auto "
+        "(default: exact up to 12 jobs, else ils), ils (iterated 2-opt/Or-opt), thesis-ga (Algorithm 1 of the thesis), "
         "held-karp (exact, up to 15 jobs).",
         epilog="example: gcs order missions/demo.json --json",
     )

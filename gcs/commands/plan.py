@@ -5,8 +5,8 @@ from __future__ import annotations
 from gcs.cli import print_json
 
 # literal so that `gcs --help` does not import numba; tests check it against tsp.SOLVERS
-SOLVERS = ("ils", "thesis-ga", "held-karp")
-DEFAULT_SOLVER = "ils"
+SOLVERS = ("auto", "ils", "thesis-ga", "held-karp")
+DEFAULT_SOLVER = "auto"
 
 
 def register(sub) -> None:

@@ -96,7 +96,7 @@ def _solve_leg(leg, samples):
     return c, used_corridor
 
 
-def plan_mission(m: Mission, solver: str = "ils", seed: int = 0, margin: float = rt.DEFAULT_MARGIN,
+def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float = rt.DEFAULT_MARGIN,
                  samples: int = 10, check_rate_hz: float = 200.0) -> Plan:
     times = {}
     t0 = time.perf_counter()

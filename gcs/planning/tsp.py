@@ -15,7 +15,10 @@ Solvers
 - `thesis-ga`: Algorithm 1 as printed (population of path vectors, random groups of
   four, the group's best plus its permutations A, B, C), with the stopping rule (3.35)
   repaired (see `_ga_should_stop`).
-- `ils` (the default): iterated local search, 2-opt and Or-opt moves inside priority
+- `auto` (the default): `held-karp` up to 12 jobs (exact in about a millisecond; with
+  priority classes the ILS alone misses the optimum on a few percent of small
+  instances, see tests), `ils` above.
+- `ils`: iterated local search, 2-opt and Or-opt moves inside priority
   segments driven by neighbour lists with don't-look bits, perturbed by segment-local
   double bridges (the local-search hybrid the thesis's Moscato reference suggests).
 """
@@ -29,9 +32,10 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-SOLVERS = ("ils", "thesis-ga", "held-karp")
-DEFAULT_SOLVER = "ils"
+SOLVERS = ("auto", "ils", "thesis-ga", "held-karp")
+DEFAULT_SOLVER = "auto"
 HELD_KARP_MAX_NODES = 16
+AUTO_EXACT_MAX_JOBS = 12  # Held-Karp: 2^12 12^2 steps, about a millisecond
 BIG = 1e300  # stands in for +inf inside numba kernels (blocked edges, thesis 3.2)
 
 
@@ -512,6 +516,58 @@ def _local_search(t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
 
 
 @nb.njit(cache=True)
+def _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg):
+    """Exact best orientation of every priority segment (each kept as a path, run
+    forwards or backwards), by dynamic programming over the segments: only the edges
+    between segments change. Returns True when the tour improved."""
+    n = t.shape[0]
+    if n_seg == 0:
+        return False
+    INF = 1e308
+    # cost[k, o]: best cost of the boundary edges up to segment k ending in orientation o
+    cost = np.full((n_seg, 2), INF)
+    arg = np.zeros((n_seg, 2), np.int64)
+    for o in range(2):
+        entry = t[seg_lo[0]] if o == 0 else t[seg_hi[0]]
+        cost[0, o] = c[t[seg_lo[0] - 1], entry]
+    for k in range(1, n_seg):
+        for o in range(2):
+            entry = t[seg_lo[k]] if o == 0 else t[seg_hi[k]]
+            for p in range(2):
+                exit_ = t[seg_hi[k - 1]] if p == 0 else t[seg_lo[k - 1]]
+                # nodes between two segments (fixed ones) keep their edges
+                if seg_lo[k] != seg_hi[k - 1] + 1:
+                    v = cost[k - 1, p] + c[exit_, t[seg_hi[k - 1] + 1]] + c[t[seg_lo[k] - 1], entry]
+                else:
+                    v = cost[k - 1, p] + c[exit_, entry]
+                if v < cost[k, o]:
+                    cost[k, o] = v
+                    arg[k, o] = p
+    last = n_seg - 1
+    after = t[(seg_hi[last] + 1) % n]
+    best_o, best_v = 0, INF
+    for o in range(2):
+        exit_ = t[seg_hi[last]] if o == 0 else t[seg_lo[last]]
+        v = cost[last, o] + c[exit_, after]
+        if v < best_v:
+            best_v, best_o = v, o
+    # current boundary cost (all forward)
+    cur = 0.0
+    for k in range(n_seg):
+        cur += c[t[seg_lo[k] - 1], t[seg_lo[k]]]
+        if k == last or seg_lo[k + 1] != seg_hi[k] + 1:
+            cur += c[t[seg_hi[k]], t[(seg_hi[k] + 1) % n]]
+    if best_v >= cur - 1e-10:
+        return False
+    o = best_o
+    for k in range(last, -1, -1):
+        if o == 1:
+            _reverse(t, pos, seg_lo[k], seg_hi[k])
+        o = arg[k, o]
+    return True
+
+
+@nb.njit(cache=True)
 def _ils(c, cls, iters, seed, k_nbr, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100):
     np.random.seed(seed)
     n = c.shape[0]
@@ -556,6 +612,14 @@ def _ils(c, cls, iters, seed, k_nbr, fixed_hi, kick_len=1 << 30, accept_worse=0.
             n_c += 1
     if n_c == 0:
         return best_t, best
+    seg_lo = np.empty(n, np.int64)  # movable priority segments, in tour order
+    seg_hi = np.empty(n, np.int64)
+    n_seg = 0
+    for p in range(1, fixed_hi + 1):
+        if lo[p] == p and hi[p] > lo[p]:
+            seg_lo[n_seg] = lo[p]
+            seg_hi[n_seg] = hi[p]
+            n_seg += 1
     saved = t.copy()
     stall = 0
     for it in range(iters):
@@ -572,16 +636,47 @@ def _ils(c, cls, iters, seed, k_nbr, fixed_hi, kick_len=1 << 30, accept_worse=0.
             continue
         l2 = 1 + np.random.randint(0, max(1, min(wmax // 2, b - y + 1)))
         z = min(y + l2, b + 1)
-        # rotate t[x..z-1] left by l1
-        blk = t[x:z].copy()
         m = z - x
-        for r in range(m):
-            t[x + r] = blk[(r + l1) % m]
-        for r in range(x, z):
-            pos[t[r]] = r
-        for v in (t[x - 1], t[x], t[z - 1], t[(z) % n], t[x + m - l1 - 1], t[x + m - l1]):
-            _push(queue, inq, ht, v)
+        if np.random.random() < 0.5:
+            # rotate t[x..z-1] left by l1 (the double bridge)
+            blk = t[x:z].copy()
+            for r in range(m):
+                t[x + r] = blk[(r + l1) % m]
+            for r in range(x, z):
+                pos[t[r]] = r
+            for v in (t[x - 1], t[x], t[z - 1], t[(z) % n], t[x + m - l1 - 1], t[x + m - l1]):
+                _push(queue, inq, ht, v)
+        else:
+            # reverse a random stretch, up to a whole priority segment: with classes the
+            # best tour may run a segment the other way, which no improving 2-opt move
+            # reaches when the neighbouring segments must turn too
+            u = np.random.random()
+            if u < 0.3 and n_seg > 1:
+                # turn a run of consecutive priority segments around, each in place
+                s1 = np.random.randint(0, n_seg)
+                s2 = s1 + np.random.randint(0, n_seg - s1)
+                for q in range(s1, s2 + 1):
+                    x, z = seg_lo[q], seg_hi[q] + 1
+                    _reverse(t, pos, x, z - 1)
+                    for v in (t[x - 1], t[x], t[z - 1], t[z % n]):
+                        _push(queue, inq, ht, v)
+            else:
+                if u < 0.5:
+                    x, z = a, b + 1
+                _reverse(t, pos, x, z - 1)
+                for v in (t[x - 1], t[x], t[z - 1], t[z % n]):
+                    _push(queue, inq, ht, v)
+        if n_seg > 1:  # let the other segments turn to fit the kick before repairing it
+            _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
+            for q in range(n_seg):
+                for v in (t[seg_lo[q]], t[seg_hi[q]], t[seg_lo[q] - 1], t[(seg_hi[q] + 1) % n]):
+                    _push(queue, inq, ht, v)
         _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+        while n_seg > 1 and _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg):
+            for q in range(n_seg):
+                for v in (t[seg_lo[q]], t[seg_hi[q]], t[seg_lo[q] - 1], t[(seg_hi[q] + 1) % n]):
+                    _push(queue, inq, ht, v)
+            _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
         new = tour_cost(t, c)
         # accept improvements, ties and, with a small probability, slightly worse
         # tours (escapes the small funnels of tiny instances); restart from the best
@@ -629,6 +724,14 @@ def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=
 
 def solve(cost, priorities=None, closed=True, solver=DEFAULT_SOLVER, seed=0, **kw) -> TourResult:
     """Order the jobs 1..n-1 of `cost` (node 0 is the start)."""
+    if solver == "auto":
+        if np.asarray(cost).shape[0] - 1 <= AUTO_EXACT_MAX_JOBS:
+            r = held_karp(cost, priorities, closed)
+            r.solver = "auto(held-karp)"
+            return r
+        r = ils(cost, priorities, closed, seed=seed, **kw)
+        r.solver = "auto(ils)"
+        return r
     if solver == "ils":
         return ils(cost, priorities, closed, seed=seed, **kw)
     if solver == "thesis-ga":

@@ -59,3 +59,14 @@ def test_save_is_atomic_and_load_failure_keeps_current(tmp_path):
     assert s.jobs()[0]["position"] == [1.0, 0.0, 1.0]
     s.load("missions/two_tables.json")
     assert s.source == "two_tables.json" and s.obstacles()
+
+
+def test_new_box_goes_where_it_blocks_nothing():
+    s = MissionState(json.load(open("missions/demo.json")))
+    for _ in range(3):
+        c = s.free_spot_for_box([0.4, 0.4, 0.6])
+        box = s.add_obstacle(c, [0.4, 0.4, 0.6])
+        o = next(o for o in s.obstacles() if o["id"] == box)
+        for p in [[0, 0, 0], [0, 0, 1.0]] + [j["position"] for j in s.jobs()]:
+            assert not all(o["min"][i] - 0.3 <= p[i] <= o["max"][i] + 0.3 for i in range(3))
+    s.mission()  # still valid

@@ -37,3 +37,12 @@ def test_colours():
     assert priority_color(1) != priority_color(2)
     c = speed_colormap(np.array([0.0, 0.5, 1.0]), 1.0)
     assert c.dtype == np.uint8 and c[0, 2] > c[0, 0] and c[2, 0] > c[2, 2]
+
+
+def test_box_edges_are_the_twelve_edges():
+    from gcs.ui.mission_view import box_edges
+
+    e = box_edges([0, 0, 0], [1, 2, 3])
+    assert e.shape == (12, 2, 3)
+    lengths = sorted(np.linalg.norm(e[:, 1] - e[:, 0], axis=1))
+    assert lengths == [1.0] * 4 + [2.0] * 4 + [3.0] * 4

@@ -12,3 +12,12 @@ def screenshot(page, name: str) -> Path:
     path = ARTIFACTS / f"{name}.png"
     page.screenshot(path=str(path))
     return path
+
+
+def gui_field(page, label: str):
+    """The input of a viser GUI field by its exact label text: the input in the same
+    row as the label (viser's <label for=...> does not point at the input)."""
+    import re
+
+    label_el = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first
+    return label_el.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]").locator("input").first

@@ -20,7 +20,7 @@ class GcsApp:
         self.params = get_params(params)
         server.gui.configure_theme(control_width="large", dark_mode=False)
         server.scene.set_up_direction("+z")
-        server.initial_camera.position = (4.5, -5.5, 5.0)
+        server.initial_camera.position = (3.6, -4.4, 4.0)
         server.initial_camera.look_at = (0.0, 0.0, 0.0)
         server.scene.add_frame("/world", axes_length=0.3, axes_radius=0.008)
         self.status = server.gui.add_markdown("**Connected** to gcs")

@@ -6,6 +6,8 @@ on the server; a table of the jobs."""
 from __future__ import annotations
 
 import html
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,17 +34,28 @@ class MissionPanel:
         state.subscribe(self._refresh)
         server.scene.on_click()(self._on_scene_click)
         self._refresh(clear_order=False)
+        threading.Thread(target=self._watch_files, daemon=True).start()
+
+    def _watch_files(self) -> None:
+        while True:
+            time.sleep(3.0)
+            try:
+                self.refresh_file_list()
+            except Exception:
+                pass
 
     # ---- layout ----
     def _build(self) -> None:
         gui = self.server.gui
         self.title = gui.add_markdown("")
         with gui.add_folder("Files"):
-            self.file_name = gui.add_text("File", initial_value="mission.json", hint="a name in the missions folder")
+            self.file_name = gui.add_text("File", initial_value=self.state.source if self.state.source.endswith(".json") else "mission.json",
+                                          hint=f"a file name in {self.missions_dir}: Save writes it, Load reads it")
+            names = self._mission_files()
+            self.load_choice = gui.add_dropdown("Missions", options=names or ["(none)"], initial_value=(names or ["(none)"])[0])
+            self.load_choice.on_update(lambda _: self._pick_file())
             self.save_button = gui.add_button("Save")
             self.save_button.on_click(lambda e: self._save(e.client))
-            names = sorted(p.name for p in self.missions_dir.glob("*.json")) if self.missions_dir.is_dir() else []
-            self.load_choice = gui.add_dropdown("Mission file", options=names or ["(none)"], initial_value=(names or ["(none)"])[0])
             self.load_button = gui.add_button("Load")
             self.load_button.on_click(lambda e: self._load(e.client))
         with gui.add_folder("Edit"):
@@ -68,6 +81,19 @@ class MissionPanel:
         self.table = gui.add_html("")
 
     # ---- helpers ----
+    def _mission_files(self) -> list[str]:
+        return sorted(p.name for p in self.missions_dir.glob("*.json")) if self.missions_dir.is_dir() else []
+
+    def refresh_file_list(self) -> None:
+        """Offer the files now in the missions folder (called after Save and now and then)."""
+        names = self._mission_files() or ["(none)"]
+        if tuple(names) != tuple(self.load_choice.options):
+            self.load_choice.options = names
+
+    def _pick_file(self) -> None:
+        if self.load_choice.value != "(none)":
+            self.file_name.value = self.load_choice.value
+
     def _try(self, client, title, fn):
         try:
             fn()
@@ -89,6 +115,12 @@ class MissionPanel:
         if p is None:
             return
         p[2] = float(self.new_height.value)
+        room = self.state.doc["room"]
+        lo, hi = np.array(room["min"], float), np.array(room["max"], float)
+        if np.any(p < lo) or np.any(p > hi):
+            notify(self.server, "Job not added", f"The click at ({p[0]:.2f}, {p[1]:.2f}) m, height {p[2]:.2f} m, is outside "
+                   f"the room ({lo[0]:g}..{hi[0]:g}, {lo[1]:g}..{hi[1]:g}, {lo[2]:g}..{hi[2]:g}) m.", client=event.client)
+            return
         # a click on an existing job selects it instead of stacking a new one
         for j in self.state.jobs():
             if np.linalg.norm(np.array(j["position"][:2]) - p[:2]) < 0.08:
@@ -103,22 +135,24 @@ class MissionPanel:
             name += ".json"
         if self._try(client, "Mission not saved", lambda: self.state.save(self.missions_dir / name)):
             notify(self.server, "Saved", f"{name} in {self.missions_dir}", color="green", client=client)
+            self.refresh_file_list()
 
     def _load(self, client) -> None:
-        path = self.missions_dir / self.load_choice.value
+        path = self.missions_dir / Path(self.file_name.value).name
         if self._try(client, "Mission did not load", lambda: self.state.load(path)):
             self.select_job(None)
-            self.file_name.value = path.name
 
     def _undo(self, client) -> None:
         if not self.state.undo():
             notify(self.server, "Nothing to undo", "No edits since the mission was opened.", color="gray", client=client)
 
     def _add_box(self, client) -> None:
-        doc = self.state.doc
-        lo, hi = np.array(doc["room"]["min"]), np.array(doc["room"]["max"])
-        centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] + 0.3])
-        self._try(client, "Obstacle not added", lambda: self.select_box(self.state.add_obstacle(centre, [0.4, 0.4, 0.6])))
+        size = [0.4, 0.4, 0.6]
+        centre = self.state.free_spot_for_box(size)
+        if centre is None:
+            notify(self.server, "Obstacle not added", "No free place on the floor for a 0.4 x 0.4 x 0.6 m box.", client=client)
+            return
+        self._try(client, "Obstacle not added", lambda: self.select_box(self.state.add_obstacle(centre, size)))
 
     # ---- selection ----
     def select_job(self, job_id) -> None:

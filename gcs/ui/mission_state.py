@@ -152,6 +152,31 @@ class MissionState:
             self._edit(lambda d: d["obstacles"].append(box))
             return box_id
 
+    def free_spot_for_box(self, size, clearance: float = 0.2):
+        """A centre on the floor where a new box of `size` keeps `clearance` plus the
+        vehicle radius from the start, the take-off point, the jobs and other boxes:
+        the free grid point nearest the room centre, or None."""
+        doc = self.doc
+        lo, hi = np.array(doc["room"]["min"], float), np.array(doc["room"]["max"], float)
+        size = np.abs(np.asarray(size, float))
+        pad = clearance + float(doc.get("vehicle", {}).get("radius", 0.1))
+        start = np.array(doc["start"], float)
+        keep = [start, start + [0, 0, float(doc.get("flight_height", 1.0))]] + [np.array(j["position"], float) for j in doc["jobs"]]
+        boxes = [(np.array(o["min"], float), np.array(o["max"], float)) for o in doc["obstacles"]]
+        xs = np.arange(lo[0] + size[0] / 2 + pad, hi[0] - size[0] / 2 - pad + 1e-9, 0.1)
+        ys = np.arange(lo[1] + size[1] / 2 + pad, hi[1] - size[1] / 2 - pad + 1e-9, 0.1)
+        centre = (lo + hi) / 2
+        candidates = sorted(((x, y) for x in xs for y in ys), key=lambda c: (c[0] - centre[0]) ** 2 + (c[1] - centre[1]) ** 2)
+        for x, y in candidates:
+            c = np.array([x, y, lo[2] + size[2] / 2])
+            bmin, bmax = c - size / 2 - pad, c + size / 2 + pad
+            if any(np.all((p >= bmin) & (p <= bmax)) for p in keep):
+                continue
+            if any(np.all(bmin < omax) and np.all(omin < bmax) for omin, omax in boxes):
+                continue
+            return c
+        return None
+
     def update_obstacle(self, box_id: str, center=None, size=None) -> None:
         def change(d):
             o = d["obstacles"][self._box_index(d, box_id)]

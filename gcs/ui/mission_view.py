@@ -42,7 +42,7 @@ class MissionView:
         self.clear()
         lo, hi = np.array(doc["room"]["min"], float), np.array(doc["room"]["max"], float)
         size, centre = hi - lo, (lo + hi) / 2
-        self._add(scene.add_box("/mission/room", color=(120, 120, 120), dimensions=tuple(size), position=tuple(centre), wireframe=True))
+        self._add(scene.add_line_segments("/mission/room", box_edges(lo, hi), colors=(120, 120, 120), thickness=0.006))
         self._add(scene.add_grid("/mission/floor", width=float(size[0]), height=float(size[1]), cell_size=0.25, section_size=1.0,
                                  position=(float(centre[0]), float(centre[1]), float(lo[2]))))
         start = np.array(doc["start"], float)
@@ -56,8 +56,8 @@ class MissionView:
                                         position=tuple((bmin + bmax) / 2), opacity=0.85))
             h.on_click(lambda _e, box_id=o["id"]: self.on_select_box(box_id))
             pad = radius + self.margin
-            self._add(scene.add_box(f"/mission/obstacles/{o['id']}-margin", color=(200, 80, 80), dimensions=tuple(bmax - bmin + 2 * pad),
-                                    position=tuple((bmin + bmax) / 2), wireframe=True))
+            self._add(scene.add_line_segments(f"/mission/obstacles/{o['id']}-margin", box_edges(bmin - pad, bmax + pad),
+                                              colors=(200, 80, 80), thickness=0.003))
             self._add(scene.add_label(f"/mission/obstacles/{o['id']}/label", o["id"], position=(0, 0, float(bmax[2] - bmin[2]) / 2 + 0.05)))
         rank = {job_id: i + 1 for i, job_id in enumerate(self.order)}
         for j in doc["jobs"]:
@@ -69,6 +69,14 @@ class MissionView:
             # a thin stem to the floor shows the height
             self._add(scene.add_line_segments(f"/mission/jobs/{j['id']}/stem", np.array([[[0, 0, 0], [0, 0, lo[2] - pos[2]]]]),
                                               colors=(150, 150, 150), thickness=0.004))
+
+
+def box_edges(lo, hi) -> np.ndarray:
+    """The 12 edges of an axis-aligned box as (12, 2, 3) segments."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    corners = np.array([[hi[i] if (k >> i) & 1 else lo[i] for i in range(3)] for k in range(8)])
+    edges = [(a, a | (1 << i)) for a in range(8) for i in range(3) if not (a >> i) & 1]
+    return np.array([[corners[a], corners[b]] for a, b in edges])
 
 
 def ray_plane_point(origin, direction, height: float):

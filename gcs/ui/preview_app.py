@@ -47,7 +47,7 @@ class TrajectoryPreview:
         gui = self.server.gui
         if self.trajectories:
             names = list(self.trajectories)
-            self.picker = gui.add_dropdown("Trajectory", options=names, initial_value=names[0])
+            self.picker = gui.add_dropdown("Preview file", options=names, initial_value=names[0])
             self.picker.on_update(lambda _: self._load_named(self.picker.value))
         self.summary = gui.add_markdown("No trajectory loaded.")
         self.slider = gui.add_slider("Time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0)

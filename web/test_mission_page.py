@@ -1,0 +1,77 @@
+"""The operator's path in a real browser: open the page, add three jobs by clicking
+the canvas, add an obstacle, press Plan, see the summary; a bad mission file gives an
+error naming the field and the current mission stays."""
+
+import json
+import re
+import shutil
+
+import pytest
+
+from browser_helpers import gui_field, screenshot
+
+pytestmark = pytest.mark.browser
+
+# the canvas centre shows the room centre (initial camera looks at it); these offsets
+# stay well inside the 4 m x 4 m demo room and away from its jobs
+CLICKS = [(0, -40), (70, 10), (-70, 20)]
+
+
+def _jobs_in_table(page) -> list[str]:
+    return page.locator("table.gcs-jobs tr td:first-child").all_inner_texts()
+
+
+def test_click_jobs_add_obstacle_plan(serve, page, tmp_path):
+    missions = tmp_path / "missions"
+    missions.mkdir()
+    shutil.copy("missions/demo.json", missions / "demo.json")
+    url = serve("--mission", str(missions / "demo.json"), "--missions-dir", str(missions))
+    page.goto(url)
+    page.get_by_text("Connected").first.wait_for(timeout=60_000)
+    page.get_by_text("4 jobs, 0 obstacles").first.wait_for(timeout=30_000)
+    canvas = page.locator("canvas").first
+    box = canvas.bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    for n, (dx, dy) in enumerate(CLICKS, start=1):
+        page.mouse.click(cx + dx, cy + dy)
+        page.get_by_text(f"{4 + n} jobs, 0 obstacles").first.wait_for(timeout=20_000)
+    assert _jobs_in_table(page)[-3:] == ["J1", "J2", "J3"]
+    page.get_by_role("button", name="Add obstacle").click()
+    page.get_by_text("7 jobs, 1 obstacles").first.wait_for(timeout=20_000)
+    page.get_by_text("Obstacle O1").first.wait_for(timeout=10_000)
+    screenshot(page, "mission-edited")
+
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan").click()
+    summary = page.get_by_text(re.compile(r"Planned 7 jobs")).first
+    summary.wait_for(timeout=120_000)
+    text = summary.inner_text()
+    assert "Duration" in text and "pieces" in text and "feasible" in text and "minsnap" in text
+    for title in ("Thrust [N]", "Rotor speeds [rad/s]"):
+        page.get_by_text(title).first.wait_for(timeout=30_000)
+    screenshot(page, "mission-planned")
+
+    # the order shows in the job table
+    page.get_by_role("tab", name="Mission").click()
+    orders = page.locator("table.gcs-jobs tr td:last-child").all_inner_texts()
+    assert sorted(int(o) for o in orders if o) == list(range(1, 8))
+
+    # save, then a file that does not load: the error names the field, nothing lost
+    gui_field(page, "File").fill("mission.json")
+    page.keyboard.press("Enter")
+    page.get_by_role("button", name="Save").click()
+    page.get_by_text("Saved").first.wait_for(timeout=10_000)
+    saved = json.loads((missions / "mission.json").read_text())
+    assert len(saved["jobs"]) == 7 and len(saved["obstacles"]) == 1
+    bad = json.loads((missions / "demo.json").read_text())
+    bad["jobs"][1]["position"] = [1, 2]
+    (missions / "broken.json").write_text(json.dumps(bad))
+    page.reload()
+    page.get_by_text("Connected").first.wait_for(timeout=60_000)
+    page.get_by_text("7 jobs, 1 obstacles").first.wait_for(timeout=30_000)  # the server kept the mission
+    gui_field(page, "File").fill("broken.json")
+    page.keyboard.press("Enter")
+    page.get_by_role("button", name="Load").click()
+    page.get_by_text(re.compile(r"jobs\[1\]\.position: expected 3 numbers")).first.wait_for(timeout=10_000)
+    assert page.get_by_text("7 jobs, 1 obstacles").first.is_visible()
+    screenshot(page, "mission-load-error")

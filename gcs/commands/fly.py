@@ -154,7 +154,8 @@ def analyse_tlog(path, windows: dict) -> dict:
         if k_es:
             d = np.array([es[k] - tr[k] for k in k_es])
             estim = float(np.sqrt(np.mean(np.sum(d * d, axis=1))))
-        out[vid] = {"tracking_rmse_m": track, "estimate_rmse_m": estim, "samples": len(k_sp),
+        last = tr[max(tr)] if tr else None
+        out[vid] = {"final_position": last, "tracking_rmse_m": track, "estimate_rmse_m": estim, "samples": len(k_sp),
                     "estimate_samples": len(k_es)}
     return out
 
@@ -303,9 +304,9 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         result["wall_s"] = wall_s
         result["trajectory_s"] = duration
         for i, vid in enumerate(ids):
-            fin = finals[vid]
             home = homes[i]
             a = analysis[vid]
+            fin = a["final_position"] if a["final_position"] is not None else finals[vid]
             result["vehicles"][str(vid)] = {
                 "home": [float(h) for h in home],
                 "tracking_rmse_m": a["tracking_rmse_m"],

@@ -86,7 +86,7 @@ class Faults:
                 self.held.clear()
             return out
 
-    def expired(self, age: float = 0.02) -> list[bytes]:
+    def expired(self, age: float = 0.003) -> list[bytes]:
         """Held frames older than `age` s (so a frame held at the end of a burst is
         late, not lost)."""
         with self.lock:
@@ -185,7 +185,7 @@ class Bridge:
                 else:
                     self._up(bytes(m.get_msgbuf()))
             else:
-                r, _, _ = select.select([self.sock], [], [], 0.01)
+                r, _, _ = select.select([self.sock], [], [], 0.002)
                 if r:
                     while True:
                         try:

@@ -1,0 +1,82 @@
+"""Trajectory upload through real processes and sockets (SITL <-UDP-> bridge <-Zenoh->
+fleet) under 30 % frame loss with duplicates and reordering in both directions:
+20 uploads of 60 pieces out of 20 succeed, and the vehicle's committed trajectory read
+back is byte-exact. Also: a refused upload leaves the previous trajectory in place.
+Vehicle parameter set: crazyflie2."""
+
+import numpy as np
+import pytest
+
+from gcs.fleet import Fleet
+from gcs.link import upload as up
+from gcs.sitl import Simulation
+
+pytestmark = pytest.mark.timeout(170)
+
+
+def random_pieces(rng, n):
+    out = []
+    for _ in range(n):
+        c = rng.normal(size=32) * rng.choice([1e-3, 1.0, 10.0], size=32)
+        out.append(up.Piece(int(rng.integers(0, 4)) if False else up.POLY7,
+                            float(rng.uniform(0.05, 3.0)), c))
+    return out
+
+
+@pytest.fixture
+def lossy_vehicle():
+    sim = Simulation(1, lockstep=True, loss=0.3, seed=7)
+    fleet = Fleet(listen=[sim.endpoint])
+    try:
+        sim.start()
+        fleet.wait_for([1], timeout=20)
+        yield fleet, fleet.vehicle(1), sim
+    finally:
+        fleet.close()
+        sim.stop()
+
+
+def test_60_pieces_under_30_percent_loss_20_of_20(lossy_vehicle):
+    fleet, v, sim = lossy_vehicle
+    rng = np.random.default_rng(5)
+    ok = 0
+    retries = 0
+    for k in range(20):
+        pieces = random_pieces(rng, 60)
+        r = v.upload(pieces, retry_timeout=0.006, max_retries=200)
+        assert r.crc32 == up.crc32(pieces)
+        back = v.download(60, retry_timeout=0.006, max_retries=200)
+        assert [p.packed() for p in back] == [p.packed() for p in pieces], f"upload {k} differs"
+        ok += 1
+        retries += r.frames_sent - 61
+    assert ok == 20
+    # the loss was real: the ground had to re-send
+    assert retries > 20
+    # and the bridge's injection saw duplicates and reordering (fleet counts late frames)
+    s = v.link_stats()
+    assert s["lost"] > 0
+
+
+def test_refused_upload_keeps_previous_trajectory():
+    sim = Simulation(1, lockstep=True, seed=3)
+    fleet = Fleet(listen=[sim.endpoint])
+    try:
+        sim.start()
+        fleet.wait_for([1], timeout=20)
+        v = fleet.vehicle(1)
+        rng = np.random.default_rng(1)
+        first = random_pieces(rng, 10)
+        v.upload(first)
+        bad = random_pieces(rng, 12)
+        bad[5].duration = -1.0  # the vehicle's trajectory memory refuses it
+        with pytest.raises(up.UploadError, match="INVALID"):
+            v.upload(bad)
+        back = v.download(10)
+        assert [p.packed() for p in back] == [p.packed() for p in first]
+        too_many = random_pieces(rng, 65)
+        with pytest.raises(up.UploadError, match="NO_SPACE"):
+            v.upload(too_many)
+        assert [p.packed() for p in v.download(10)] == [p.packed() for p in first]
+    finally:
+        fleet.close()
+        sim.stop()

@@ -83,7 +83,9 @@ def test_cli_writes_the_cflib_bytes(tmp_path):
     assert doc["bytes"] == out.stat().st_size and doc["pieces"] == read_csv(FIG8).pieces
 
 
-def test_cli_reads_every_csv_dialect(tmp_path, yaw_trajectory):
+def test_cli_reads_every_csv_dialect(tmp_path, yaw_trajectory, capsys):
+    from gcs.cli import main
+
     text = to_csv_text(yaw_trajectory)
     header, *rows = text.splitlines()
     dialects = {
@@ -98,12 +100,11 @@ def test_cli_reads_every_csv_dialect(tmp_path, yaw_trajectory):
         p = tmp_path / f"{name}.csv"
         p.write_text(body)
         out = tmp_path / f"{name}.bin"
-        r = gcs("export", str(p), "--format", "cflib", "-o", str(out))
-        assert r.returncode == 0, (name, r.stderr)
+        assert main(["export", str(p), "--format", "cflib", "-o", str(out)]) == 0, (name, capsys.readouterr().err)
         assert out.read_bytes() == want, name
         # and --format csv writes the canonical dialect back
         c = tmp_path / f"{name}.out.csv"
-        assert gcs("export", str(p), "--format", "csv", "-o", str(c)).returncode == 0
+        assert main(["export", str(p), "--format", "csv", "-o", str(c)]) == 0
         assert c.read_text().splitlines()[0] == header
 
 

@@ -145,3 +145,17 @@ def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
     st2 = tlog.Stats()
     types = {msg.get_type() for _, msg in tlog.decode(tmp_path / "mavproxy.tlog", stats=st2) if msg is not None}
     assert st2.records > 0 and st2.bad_crc == 0 and {"HEARTBEAT", "ODOMETRY"} <= types
+
+    # a real session's log exports to MCAP: the truth pose is the vehicle's home (ENU)
+    import json
+
+    from mcap.reader import make_reader
+
+    from gcs.logs.mcap_export import export
+
+    doc = export(gw_log, tmp_path / "session.mcap", progress=False)
+    assert doc["topics"]["/vehicle1/truth"] > 0 and doc["topics"]["/tf"] > 0
+    with open(tmp_path / "session.mcap", "rb") as f:
+        poses = [json.loads(m.data) for _, c, m in make_reader(f).iter_messages(topics=["/vehicle1/truth"])]
+    p = poses[0]["pose"]["position"]
+    assert abs(p["x"] - HOME[0]) < 0.05 and abs(p["y"] - HOME[1]) < 0.05 and abs(p["z"] - HOME[2]) < 0.05

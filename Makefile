@@ -16,6 +16,8 @@ $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
+	# MAVProxy (a third-party peer in the tests) without its GUI dependencies
+	$(PY) -m pip install --quiet --no-deps 'MAVProxy>=1.8,<2'
 	touch $@
 
 firmware: venv

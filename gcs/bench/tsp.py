@@ -31,6 +31,8 @@ def add_arguments(p) -> None:
     p.add_argument("--instances", type=int, default=50, help="random instances per N (default 50)")
     p.add_argument("--sizes", type=str, default=",".join(map(str, SIZES)), help="comma-separated N")
     p.add_argument("--seed", type=int, default=2017)
+    p.add_argument("--ga-max-n", type=int, default=100,
+                   help="largest N for the thesis GA rows (N = 200 takes about 70 s more; default 100)")
 
 
 def _lkh(c):
@@ -88,6 +90,9 @@ def run(args) -> dict:
                 refs.append(r)
         refs = np.array(refs)
         for solver in ("ils", "thesis-ga"):
+            if solver == "thesis-ga" and N > args.ga_max_n:
+                rows.append({"n": N, "solver": solver, "skipped": f"N > --ga-max-n {args.ga_max_n}"})
+                continue
             costs, ms, gens = [], [], []
             for k, c in enumerate(inst):
                 r = tsp.solve(c, solver=solver, seed=k)

@@ -68,7 +68,7 @@ def order_mission(
     n_jobs = len(m.jobs)
     if solver == "held-karp" and n_jobs + 1 > tsp.HELD_KARP_MAX_NODES:
         raise InputError(f"{m.source}: held-karp handles at most {tsp.HELD_KARP_MAX_NODES - 1} jobs, this mission has {n_jobs}")
-    tsp.warm_up()
+    tsp.warm_up(solver)
     res = tsp.solve(cost, prio, closed=m.return_home, solver=solver, seed=seed)
     if not np.isfinite(res.cost):
         raise InputError(f"{m.source}: no order avoids the obstacles with straight edges (thesis cost is infinite)")

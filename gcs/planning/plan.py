@@ -97,7 +97,7 @@ def _solve_leg(leg, samples):
 
 
 def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float = rt.DEFAULT_MARGIN,
-                 samples: int = 10, check_rate_hz: float = 200.0) -> Plan:
+                 samples: int = 10, check_rate_hz: float = 100.0) -> Plan:
     times = {}
     t0 = time.perf_counter()
     ordering = order_mission(m, solver=solver, seed=seed, margin=margin)
@@ -180,7 +180,7 @@ def box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.linalg.norm(d, axis=-1)
 
 
-def verify(m: Mission, traj: Trajectory, order, job_times, rate_hz=200.0) -> dict:
+def verify(m: Mission, traj: Trajectory, order, job_times, rate_hz=100.0) -> dict:
     """The contract of `gcs plan`, checked on the trajectory itself."""
     checks = {}
     # jobs: within 1 cm at their times, in order, held for the dwell

@@ -741,12 +741,16 @@ def solve(cost, priorities=None, closed=True, solver=DEFAULT_SOLVER, seed=0, **k
     raise ValueError(f"unknown solver {solver!r} (choose from {', '.join(SOLVERS)})")
 
 
-def warm_up() -> None:
-    """Load the compiled kernels (numba cache) so that timings measure the solve."""
+def warm_up(solver: str | None = None) -> None:
+    """Load the compiled kernels (numba cache) so that timings measure the solve;
+    only those of `solver` when given."""
     c = euclidean_cost(np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [0.5, 2]]))
-    ils(c, [1, 1, 2, 2], closed=False, iterations=5)
-    thesis_ga(c, max_generations=3)
-    held_karp(c, [1, 2, 2, 2])
+    if solver in (None, "ils", "auto"):
+        ils(c, [1, 1, 2, 2], closed=False, iterations=5)
+    if solver in (None, "thesis-ga"):
+        thesis_ga(c, max_generations=3)
+    if solver in (None, "held-karp", "auto"):
+        held_karp(c, [1, 2, 2, 2])
 
 
 def euclidean_cost(points) -> np.ndarray:

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from gcs.atomic import write_text_atomic
 from gcs.errors import InputError
 
 VERSION = 1
@@ -264,19 +263,5 @@ def load(path) -> Mission:
 
 
 def save(path, mission: Mission) -> None:
-    """Write atomically: a temporary file in the same directory, then os.replace."""
-    path = Path(path)
-    text = json.dumps(to_dict(mission), indent=2) + "\n"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """Write atomically (a reader sees the old file or the new one)."""
+    write_text_atomic(path, json.dumps(to_dict(mission), indent=2) + "\n")

@@ -53,6 +53,19 @@ def sitl_binary() -> Path:
     return p
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: ask Linux to SIGTERM it when its parent dies, so a
+    killed ground station never leaves vehicles and bridges running. (The signal
+    follows the thread that started the child: start them from a long-lived thread.)"""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 def _read_ready(proc: subprocess.Popen, what: str, timeout: float = 10.0) -> dict:
     deadline = time.monotonic() + timeout
     buf = b""
@@ -135,7 +148,7 @@ class SitlProcess:
             args += ["--key-file", str(key_file)]
         self.vehicle_id = vehicle_id
         self.args = args
-        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
         info = _read_ready(self.proc, f"SITL {vehicle_id}")
         self.mav_port = int(info["mav_port"])
         self.clock_port = int(info["clock_port"])
@@ -176,7 +189,8 @@ class BridgeProcess:
             args += ["--seed", str(seed)]
         env = dict(os.environ)
         env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                                     preexec_fn=_die_with_parent)
         info = _read_ready(self.proc, f"bridge {vehicle_id}", timeout=20.0)
         self.udp_port = int(info["udp_port"])
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from gcs.atomic import write_text_atomic
 from gcs.errors import InputError
 
 AXES = ("x", "y", "z", "yaw")
@@ -86,11 +86,35 @@ class Trajectory:
             out[r] = np.einsum("nac,nc->na", c * fall, shifted)
         return out
 
+    def restricted(self, t0: float, t1: float) -> "Trajectory":
+        """The trajectory on [t0, t1], its time starting at 0 again (pieces cut by a
+        Taylor shift of their coefficients)."""
+        durations, coeffs = [], []
+        for k in range(self.pieces):
+            a, b = max(self._starts[k], t0), min(self._starts[k + 1], t1)
+            if b - a <= 1e-9:
+                continue
+            durations.append(b - a)
+            coeffs.append(_taylor_shift(self.coeffs[k], a - self._starts[k]))
+        if not durations:
+            raise ValueError(f"[{t0}, {t1}] holds no part of the trajectory")
+        return Trajectory(np.array(durations), np.array(coeffs))
+
     def shifted(self, offset: np.ndarray) -> "Trajectory":
         """The same trajectory moved by a constant (x, y, z) offset."""
         c = self.coeffs.copy()
         c[:, :3, 0] += np.asarray(offset, dtype=float)[None, :]
         return Trajectory(self.durations.copy(), c)
+
+
+def _taylor_shift(c: np.ndarray, a: float) -> np.ndarray:
+    """Ascending coefficients (last axis) of p(t + a)."""
+    n = c.shape[-1]
+    out = np.zeros_like(c)
+    for j in range(n):
+        for i in range(j, n):
+            out[..., j] += c[..., i] * math.comb(i, j) * a ** (i - j)
+    return out
 
 
 def hermite_piece(start: np.ndarray, end: np.ndarray, duration: float) -> np.ndarray:
@@ -176,23 +200,6 @@ def read_csv(path: "str | os.PathLike") -> Trajectory:
     return Trajectory(data[:, 0], data[:, 1:].reshape(-1, 4, CSV_DEGREE + 1))
 
 
-def write_atomic(path: "str | os.PathLike", text: str) -> None:
-    """Write a text file atomically: a temporary file in the same folder, then rename,
-    so a reader sees the old file or the new one, never half of one."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def to_csv_text(traj: Trajectory) -> str:
     if traj.degree > CSV_DEGREE:
         raise ValueError(f"the CSV holds degree <= {CSV_DEGREE}, got {traj.degree}")
@@ -206,4 +213,4 @@ def to_csv_text(traj: Trajectory) -> str:
 
 def write_csv(path: "str | os.PathLike", traj: Trajectory) -> None:
     """Write the canonical dialect (header spelled out), atomically."""
-    write_atomic(path, to_csv_text(traj))
+    write_text_atomic(path, to_csv_text(traj))

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.commands.fly import analyse_tlog, fly, restrict
+from gcs.commands.fly import analyse_tlog, fly
 from gcs.sitl import circle_trajectory
 from gcs.trajectory import write_csv
 
@@ -77,11 +77,13 @@ def test_link_cut_in_flight_hovers_then_lands_and_fleet_reports_it(circle_csv):
     assert after[j]["t_us"] - after[i]["t_us"] >= 4_000_000  # hovered before landing
 
 
-def test_restrict_matches_the_original():
-    t = circle_trajectory()
-    r = restrict(t, 1.3, 7.7)
-    s = np.linspace(0, r.duration, 200)
-    assert np.allclose(r.evaluate(s, 3), t.evaluate(s + 1.3, 3), atol=1e-9)
+def test_fly_never_overwrites_a_log(tmp_path):
+    log = tmp_path / "old.tlog"
+    log.write_bytes(b"precious")
+    r = subprocess.run([sys.executable, "-m", "gcs.cli", "fly", "missions/figure8.csv", "--lockstep", "--log", str(log)],
+                       capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert r.returncode == 2 and "never overwritten" in r.stderr
+    assert log.read_bytes() == b"precious"
 
 
 def test_fly_rejects_bad_input(tmp_path):

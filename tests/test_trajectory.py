@@ -40,6 +40,16 @@ def test_hermite_pieces_are_continuous_to_jerk():
             assert f(1.3) == pytest.approx(end[r, axis])
 
 
+def test_restricted_matches_the_original():
+    t = figure_eight()
+    r = t.restricted(1.3, 7.7)
+    assert r.duration == pytest.approx(6.4)
+    s = np.linspace(0, r.duration, 200)
+    np.testing.assert_allclose(r.evaluate(s, 4), t.evaluate(s + 1.3, 4), atol=1e-9)
+    with pytest.raises(ValueError):
+        t.restricted(9.0, 10.0)
+
+
 def test_csv_round_trip_is_exact(tmp_path):
     traj = figure_eight()
     path = tmp_path / "t.csv"

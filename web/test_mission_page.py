@@ -21,11 +21,16 @@ def _jobs_in_table(page) -> list[str]:
     return page.locator("table.gcs-jobs tr td:first-child").all_inner_texts()
 
 
-def test_click_jobs_add_obstacle_plan(serve, page, tmp_path):
+def _serve_demo(serve, tmp_path, *extra):
     missions = tmp_path / "missions"
     missions.mkdir()
     shutil.copy("missions/demo.json", missions / "demo.json")
-    url = serve("--mission", str(missions / "demo.json"), "--missions-dir", str(missions))
+    return missions, serve("--mission", str(missions / "demo.json"), "--missions-dir", str(missions),
+                           "--logs", str(tmp_path / "logs"), *extra)
+
+
+def test_click_jobs_add_obstacle_plan_upload_fly(serve, page, tmp_path):
+    missions, url = _serve_demo(serve, tmp_path, "--vehicles", "1")
     page.goto(url)
     page.get_by_text("Connected").first.wait_for(timeout=60_000)
     page.get_by_text("4 jobs, 0 obstacles").first.wait_for(timeout=30_000)
@@ -56,22 +61,67 @@ def test_click_jobs_add_obstacle_plan(serve, page, tmp_path):
     orders = page.locator("table.gcs-jobs tr td:last-child").all_inner_texts()
     assert sorted(int(o) for o in orders if o) == list(range(1, 8))
 
+    # fly it: upload to the vehicle, start, flying, then landed
+    page.get_by_role("tab", name="Fleet").click()
+    page.get_by_text(re.compile(r"Vehicle 1: (idle|unknown)")).first.wait_for(timeout=60_000)
+    page.get_by_role("button", name="Upload").first.click()
+    page.get_by_text("trajectory uploaded").first.wait_for(timeout=30_000)
+    page.get_by_role("button", name="Start").first.click()
+    page.get_by_text("Vehicle 1: flying").first.wait_for(timeout=30_000)
+    screenshot(page, "fleet-flying")
+    page.get_by_text("Vehicle 1: landed").first.wait_for(timeout=120_000)
+    screenshot(page, "fleet-landed")
+    logs = list((tmp_path / "logs").glob("*.tlog"))
+    assert len(logs) == 1 and logs[0].stat().st_size > 10_000
+
+    # replay the flight just recorded: open, scrub, play at 10x, pause
+    page.get_by_role("tab", name="Replay").click()
+    gui_field(page, "Log file").fill(logs[0].name)
+    page.keyboard.press("Enter")
+    page.get_by_role("button", name="Open").click()
+    page.get_by_text(re.compile(r"1 vehicle, [0-9.]+ s of log")).first.wait_for(timeout=30_000)
+    page.get_by_text(re.compile(r"t = 0\.00 s · vehicle 1")).first.wait_for(timeout=10_000)
+    slider = page.get_by_role("slider").last
+    slider.focus()
+    for _ in range(300):  # 15 s into the log: the vehicle is in the air
+        page.keyboard.press("ArrowRight")
+    page.get_by_text(re.compile(r"t = [0-9.]+ s · vehicle 1: flying")).first.wait_for(timeout=20_000)
+    screenshot(page, "replay-scrubbed")
+    page.get_by_text("Speed", exact=True).first.wait_for()
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text(re.compile(r"t = [0-9.]+ s · vehicle 1: landed")).first.wait_for(timeout=60_000)
+    page.get_by_role("button", name="Pause").click()
+
+
+def test_save_and_a_broken_file(serve, page, tmp_path):
+    missions, url = _serve_demo(serve, tmp_path, "--vehicles", "0")
+    page.goto(url)
+    page.get_by_text("Connected").first.wait_for(timeout=60_000)
+    page.get_by_text("4 jobs, 0 obstacles").first.wait_for(timeout=30_000)
+    canvas = page.locator("canvas").first.bounding_box()
+    page.mouse.click(canvas["x"] + canvas["width"] / 2 + 70, canvas["y"] + canvas["height"] / 2 + 10)
+    page.get_by_text("5 jobs, 0 obstacles").first.wait_for(timeout=20_000)
+    page.get_by_role("button", name="Add obstacle").click()
+    page.get_by_text("5 jobs, 1 obstacles").first.wait_for(timeout=20_000)
     # save, then a file that does not load: the error names the field, nothing lost
     gui_field(page, "File").fill("mission.json")
     page.keyboard.press("Enter")
     page.get_by_role("button", name="Save").click()
     page.get_by_text("Saved").first.wait_for(timeout=10_000)
     saved = json.loads((missions / "mission.json").read_text())
-    assert len(saved["jobs"]) == 7 and len(saved["obstacles"]) == 1
+    assert len(saved["jobs"]) == 5 and len(saved["obstacles"]) == 1
     bad = json.loads((missions / "demo.json").read_text())
     bad["jobs"][1]["position"] = [1, 2]
     (missions / "broken.json").write_text(json.dumps(bad))
     page.reload()
     page.get_by_text("Connected").first.wait_for(timeout=60_000)
-    page.get_by_text("7 jobs, 1 obstacles").first.wait_for(timeout=30_000)  # the server kept the mission
+    page.get_by_text("5 jobs, 1 obstacles").first.wait_for(timeout=30_000)  # the server kept the mission
     gui_field(page, "File").fill("broken.json")
     page.keyboard.press("Enter")
     page.get_by_role("button", name="Load").click()
     page.get_by_text(re.compile(r"jobs\[1\]\.position: expected 3 numbers")).first.wait_for(timeout=10_000)
-    assert page.get_by_text("7 jobs, 1 obstacles").first.is_visible()
+    assert page.get_by_text("5 jobs, 1 obstacles").first.is_visible()
+    # Undo takes back the last edit
+    page.get_by_role("button", name="Undo").click()
+    page.get_by_text("5 jobs, 0 obstacles").first.wait_for(timeout=10_000)
     screenshot(page, "mission-load-error")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from gcs.cli import print_json
 from gcs.interop import cflib
-from gcs.interop.atomic import write_bytes_atomic
+from gcs.atomic import write_bytes_atomic
 from gcs.trajectory import read_csv, write_csv
 
 FORMATS = ("cflib", "csv")

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs.errors import InputError
+from gcs.flight_prep import approach, trim_ground
 
 DESCRIPTION = __doc__.split("\n\n")[0].split(": ", 1)[1]
 
@@ -56,77 +57,17 @@ def load_trajectory(path: str, seed: int = 0):
     return read_csv(p), None
 
 
-def _approach(traj, hover, speed: float = 0.5):
-    """Prepends a rest-to-rest piece from the hover point to the trajectory's start when
-    they differ (the core starts the trajectory where it is)."""
-    from gcs.trajectory import Trajectory, hermite_piece
-
-    p0 = traj.evaluate([0.0], 0)[0, 0, :3]
-    d = float(np.linalg.norm(p0 - hover))
-    if d < 0.02:
-        return traj
-    T = max(1.0, 2.0 * d / speed)
-    a = np.zeros((4, 4))
-    a[0, :3] = hover
-    a[0, 3] = traj.evaluate([0.0], 0)[0, 0, 3]
-    b = traj.evaluate([0.0], 3)[:, 0, :]
-    piece = hermite_piece(a, b, T)
-    c = np.zeros((traj.pieces + 1, 4, 8))
-    c[0] = piece
-    c[1:, :, : traj.coeffs.shape[2]] = traj.coeffs
-    return Trajectory(np.r_[T, traj.durations], c)
-
-
-def _taylor_shift(c: np.ndarray, a: float) -> np.ndarray:
-    """Coefficients (ascending, last axis) of p(t + a)."""
-    from math import comb
-
-    n = c.shape[-1]
-    out = np.zeros_like(c)
-    for j in range(n):
-        for i in range(j, n):
-            out[..., j] += c[..., i] * comb(i, j) * a ** (i - j)
-    return out
-
-
-def restrict(traj, t0: float, t1: float):
-    """The trajectory on [t0, t1], time starting at 0 again."""
-    from gcs.trajectory import Trajectory
-
-    starts = traj.starts
-    durs, coeffs = [], []
-    for k in range(traj.pieces):
-        a, b = max(starts[k], t0), min(starts[k + 1], t1)
-        if b - a <= 1e-9:
-            continue
-        durs.append(b - a)
-        coeffs.append(_taylor_shift(traj.coeffs[k], a - starts[k]))
-    return Trajectory(np.array(durs), np.array(coeffs))
-
-
-def trim_ground(traj, home, h0: float = 0.3):
-    """A planned mission starts and ends on the floor at its home; the vehicle takes off
-    and lands by itself (commander), so the flown part is where the plan is at least h0
-    above home. Returns (trajectory, takeoff height)."""
-    t = np.linspace(0.0, traj.duration, int(traj.duration * 200) + 2)
-    z = traj.evaluate(t, 0)[0, :, 2] - home[2]
-    if z[0] >= 0.2:
-        return traj, float(z[0])
-    up = np.nonzero(z >= h0)[0]
-    if up.size == 0:
-        raise InputError(f"the trajectory never climbs {h0} m above its home")
-    return restrict(traj, t[up[0]], t[up[-1]]), h0
-
-
 def analyse_tlog(path, windows: dict) -> dict:
     """Per vehicle id: tracking and estimate RMSE over windows[id] = (t0_us, t1_us) of
     the vehicle clock, from the tlog's ODOMETRY (components 1 and 25) and
     POSITION_TARGET_LOCAL_NED."""
     from gcs.link import dialect, frames
-    from gcs.link.tlog import read_tlog
+    from gcs.logs.tlog import decode
 
     truth, est, sp = {}, {}, {}
-    for _, m in read_tlog(path):
+    for _, m in decode(path):
+        if m is None:
+            continue
         t = m.get_type()
         sysid = m.get_srcSystem()
         if sysid not in windows:
@@ -178,7 +119,7 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         cut_vehicle: int = 1, rotor_tau: float | None = None, overrides: dict | None = None) -> dict:
     from gcs.fleet import Fleet
     from gcs.link import dialect, signing
-    from gcs.link.tlog import TlogWriter
+    from gcs.logs.tlog import TlogWriter
     from gcs.link.upload import pieces_from_trajectory
     from gcs.sitl import SENSORS, Simulation
 
@@ -204,7 +145,11 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         fd, tmp = tempfile.mkstemp(suffix=".tlog")
         os.close(fd)
         log = tmp
-    tlog = TlogWriter(log)
+    try:
+        # an empty file (reserved by new_log_path or mkstemp) is taken; any other is kept
+        tlog = TlogWriter(log, _reserved=os.path.exists(log) and os.path.getsize(log) == 0)
+    except FileExistsError:
+        raise InputError(f"--log: {log} exists; a flight log is never overwritten") from None
     d = dialect.load()
     ids = list(range(1, vehicles + 1))
     result = {"params": params, "sensors": sensors, "lockstep": lockstep, "loss": loss,
@@ -239,12 +184,12 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         vs = {vid: fleet.vehicle(vid) for vid in ids}
         uploads = {}
         for i, vid in enumerate(ids):
-            pieces = pieces_from_trajectory(_approach(traj.shifted(offsets[i]), homes[i] + [0, 0, height]))
+            pieces = pieces_from_trajectory(approach(traj.shifted(offsets[i]), homes[i] + [0, 0, height]))
             if len(pieces) > 64:
                 raise InputError(f"{path_or_traj}: {len(pieces)} pieces, the vehicle holds 64")
             r = vs[vid].upload(pieces, retry_timeout=0.02 if loss == 0 else 0.03)
             uploads[vid] = r
-        flight_traj = _approach(traj, home0 + [0, 0, height])
+        flight_traj = approach(traj, home0 + [0, 0, height])
         duration = flight_traj.duration
         for vid in ids:
             if vs[vid].arm() != d.MAV_RESULT_ACCEPTED:
@@ -357,9 +302,12 @@ def _clean(o):
 
 def run(args) -> int:
     from gcs.cli import print_json
+    from gcs.logs.tlog import new_log_path
 
+    # every flight is recorded: --log FILE, or a new file in the logs folder
+    log = args.log or str(new_log_path(args.logs))
     r = fly(args.file, vehicles=args.vehicles, sensors=args.sensors, lockstep=args.lockstep,
-            loss=args.loss, log=args.log, key_file=args.key_file, params=args.params, seed=args.seed,
+            loss=args.loss, log=log, key_file=args.key_file, params=args.params, seed=args.seed,
             overrides={} if args.core_gains else None)
     r = _clean(r)
     if args.json:
@@ -371,7 +319,7 @@ def run(args) -> int:
                   f"{v['home_error_m']:.3f} m from home")
         if len(r["vehicles"]) > 1:
             print(f"start skew {r['start_skew_ms']:.3f} ms ({r['start_skew_clock']})")
-        print(f"real-time factor {r['realtime_factor']:.1f}")
+        print(f"real-time factor {r['realtime_factor']:.1f}; flight log {log}")
     return 0
 
 
@@ -388,7 +336,9 @@ def register(sub) -> None:
     p.add_argument("--lockstep", action="store_true",
                    help="lock-step simulation, as fast as the CPU allows (default: wall clock)")
     p.add_argument("--loss", type=float, default=0.0, help="link fault injection: frame loss P")
-    p.add_argument("--log", help="write the flight log (.tlog) here")
+    p.add_argument("--log", help="write the flight log (.tlog) here (never overwritten)")
+    p.add_argument("--logs", default="logs", metavar="DIR",
+                   help="without --log: a new log per flight in this folder (default logs/)")
     p.add_argument("--key-file", help="fleet key (gcs keys new): sign the link")
     p.add_argument("--params", default="crazyflie2", help="vehicle parameter set")
     p.add_argument("--seed", type=int, default=1, help="seed of the sensor noise and clocks")

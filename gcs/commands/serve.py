@@ -28,6 +28,9 @@ def register(sub) -> None:
     p.add_argument("--missions-dir", metavar="DIR", default=None,
                    help="folder the page saves and loads missions in (default: missions/)")
     p.add_argument("--params", default="crazyflie2", choices=sorted(PARAM_SETS))
+    p.add_argument("--vehicles", type=int, default=3, help="SITL vehicles to start, 1 m apart on a line (0: none)")
+    p.add_argument("--sensors", default="mocap", help="SITL sensors: perfect, uwb-toa, uwb-tdoa, mocap, flow-laser")
+    p.add_argument("--logs", metavar="DIR", default="logs", help="folder for the flight logs (.tlog, one per flight)")
     p.set_defaults(func=run)
 
 
@@ -55,14 +58,55 @@ def run(args) -> int:
         path = Path(args.trajectory)
         first = read_csv(path)
         trajectories = {path.name: path, **trajectories}
-    server = viser.ViserServer(host=args.host, port=args.port, label="gcs", verbose=False)
-    app = GcsApp(server, state, missions_dir, args.params, trajectories)
-    if first is not None:
-        app.plan_panel.preview.load(first, Path(args.trajectory).name)
-    print(f"gcs serve: open http://{args.host}:{server.get_port()} in a browser (Ctrl-C to stop)", flush=True)
+    if not 0 <= args.vehicles <= 20:
+        raise InputError(f"--vehicles: expected 0..20, got {args.vehicles}")
+    import signal
+
+    # SIGTERM (a service manager, a test fixture) stops like Ctrl-C: vehicles, bridges
+    # and the Zenoh session are shut down in the finally below
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    sim = fleet = None
     try:
+        if args.vehicles:
+            sim, fleet = _start_vehicles(args, state)
+        server = viser.ViserServer(host=args.host, port=args.port, label="gcs", verbose=False)
+        app = GcsApp(server, state, missions_dir, args.params, trajectories, fleet=fleet,
+                     homes=None if sim is None else dict(zip(sim.ids, sim.homes)), clock=None if sim is None else sim.clock,
+                     logs_dir=Path(args.logs))
+        if first is not None:
+            app.plan_panel.preview.load(first, Path(args.trajectory).name)
+        print(f"gcs serve: open http://{args.host}:{server.get_port()} in a browser (Ctrl-C to stop)", flush=True)
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
-        server.stop()
+        pass
+    finally:
+        if fleet is not None:
+            fleet.close()
+        if sim is not None:
+            sim.stop()
     return 0
+
+
+def _start_vehicles(args, state):
+    """SITL vehicles (wall clock) with their bridges, and the fleet on a Zenoh session
+    listening on loopback."""
+    import numpy as np
+
+    from gcs.fleet import Fleet
+    from gcs.sitl import SENSORS, Simulation
+
+    if args.sensors not in SENSORS:
+        raise InputError(f"--sensors: {args.sensors!r} is not one of {', '.join(SENSORS)}")
+    start = np.asarray(state.doc["start"], float)
+    homes = [tuple(start + [float(i), 0.0, 0.0]) for i in range(args.vehicles)]
+    sim = Simulation(args.vehicles, sensors=args.sensors, params=args.params, lockstep=False, homes=homes)
+    fleet = Fleet(listen=[sim.endpoint])
+    try:
+        sim.start()
+        fleet.start_heartbeats(0.25)
+    except BaseException:
+        fleet.close()
+        sim.stop()
+        raise
+    return sim, fleet

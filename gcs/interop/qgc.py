@@ -466,9 +466,9 @@ def import_plan(path, out=None, **kw) -> Result:
     if out is not None:
         m = mission_io.from_dict(res.doc, source=str(path))
         text = json.dumps(mission_doc_with_origin(m, res.origin), indent=2) + "\n"
-        from gcs.trajectory import write_atomic
+        from gcs.atomic import write_text_atomic
 
-        write_atomic(out, text)
+        write_text_atomic(out, text)
     return res
 
 
@@ -593,7 +593,7 @@ def export_plan(mission_path, out, origin: Origin | None = None, order: list[str
         raise _err(mission_path, "origin", "missing: a plan needs the mission's place on the globe; "
                    "add \"origin\": {\"lat\": ..., \"lon\": ..., \"alt\": ...} or give --origin LAT,LON,ALT")
     res = mission_to_plan(m, origin, order=order)
-    from gcs.trajectory import write_atomic
+    from gcs.atomic import write_text_atomic
 
-    write_atomic(out, json.dumps(res.doc, indent=4, allow_nan=False) + "\n")
+    write_text_atomic(out, json.dumps(res.doc, indent=4, allow_nan=False) + "\n")
     return res

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs.errors import InputError
-from gcs.interop.atomic import open_atomic
+from gcs.atomic import open_atomic
 from gcs.logs import tlog
 
 AUTOPILOT_COMP = 1

@@ -15,7 +15,7 @@ from gcs.ui.plan_panel import PlanPanel
 
 class GcsApp:
     def __init__(self, server: viser.ViserServer, state: MissionState, missions_dir: Path, params="crazyflie2",
-                 trajectories: dict[str, Path] | None = None, fleet=None):
+                 trajectories: dict[str, Path] | None = None, fleet=None, homes=None, clock=None, logs_dir=None):
         self.server = server
         self.params = get_params(params)
         server.gui.configure_theme(control_width="large", dark_mode=False)
@@ -34,8 +34,24 @@ class GcsApp:
         if fleet is not None:
             from gcs.ui.fleet_panel import FleetPanel
 
+            def mission_start():
+                return state.doc["start"]
+
             with tabs.add_tab("Fleet", viser.Icon.DRONE):
-                self.fleet_panel = FleetPanel(server, fleet, self.plan_panel)
+                self.fleet_panel = FleetPanel(server, fleet, self.plan_panel, homes, clock, logs_dir, mission_start)
+
+        self.replay_panel = None
+        if logs_dir is not None:
+            from gcs.ui.replay_panel import ReplayPanel
+
+            with tabs.add_tab("Replay", viser.Icon.PLAYER_PLAY):
+                self.replay_panel = ReplayPanel(server, logs_dir)
+            if self.fleet_panel is not None:
+                self.fleet_panel.on_log_closed = self._log_written
+
+    def _log_written(self, path) -> None:
+        self.replay_panel.refresh_file_list()
+        self.replay_panel.file.value = Path(path).name
 
     def _mission_changed(self) -> None:
         if self.plan_panel is not None:

@@ -1,0 +1,302 @@
+"""The Fleet tab: every vehicle the fleet sees, its state in words, battery, link
+rate, loss and latency, and the actions Upload (with progress), Start (all selected
+vehicles start in sync), Land and Stop (emergency, no confirmation), per vehicle and
+for all; a live plot of each vehicle's position error (estimate to setpoint); the
+vehicles drawn in the scene. Each flight is recorded as a new .tlog in the logs folder."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+
+import numpy as np
+
+from gcs.errors import InputError
+from gcs.ui.notify import notify
+from gcs.ui.vehicle_view import VehicleView
+
+TELEMETRY_HZ = 40.0  # scene updates per vehicle and second
+STATUS_HZ = 4.0  # text and plot updates
+PLOT_WINDOW_S = 30.0
+HOVER_TIMEOUT_S = 20.0
+ACTIONS = ("Upload", "Start", "Land", "Stop")
+
+
+def state_in_words(mode: str | None, custom: dict, flown: bool) -> str:
+    """idle, armed, takeoff, flying, landing, landed, emergency (or unknown)."""
+    if mode is None:
+        return "unknown"
+    if mode in ("hover", "follow"):
+        return "flying"
+    if mode == "idle" and flown and custom.get("landed"):
+        return "landed"
+    return mode
+
+
+class VehicleRow:
+    """GUI and scene of one vehicle."""
+
+    def __init__(self, panel, vid: int, index: int):
+        self.vid = vid
+        self.flown = False
+        self.uploaded = None  # (upload id, prepared trajectory, takeoff height)
+        self.battery = None  # (volts, percent)
+        self.errors = deque(maxlen=int(PLOT_WINDOW_S * STATUS_HZ))
+        gui = panel.server.gui
+        with panel.vehicles_folder:
+            self.status = gui.add_markdown(f"**Vehicle {vid}**: waiting for telemetry")
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.buttons = gui.add_button_group(f"Vehicle {vid}", options=ACTIONS)
+            self.buttons.on_click(lambda e: panel.act(e.target.value, [self.vid], e.client))
+        self.view = VehicleView(panel.server, f"vehicle-{vid}", index)
+
+
+class FleetPanel:
+    def __init__(self, server, fleet, plan_panel, homes: dict[int, np.ndarray], clock, logs_dir=None, mission_start=None):
+        """homes: vehicle id -> home position (ENU); vehicle i flies the trajectory
+        shifted by home_i - mission start."""
+        self.server = server
+        self.fleet = fleet
+        self.plan_panel = plan_panel
+        self.homes = {int(k): np.asarray(v, float) for k, v in homes.items()}
+        self.clock = clock
+        self.logs_dir = logs_dir
+        self.mission_start = mission_start  # callable -> (3,) or None
+        self.rows: dict[int, VehicleRow] = {}
+        self._lock = threading.Lock()
+        self._busy: set[int] = set()
+        self._battery_subs = {}
+        self._flight_log = None
+        self.on_log_closed = None  # called with the path of each finished flight log
+        self._seen_events = 0
+        gui = server.gui
+        self.summary = gui.add_markdown("Looking for vehicles...")
+        self.all_buttons = gui.add_button_group("All vehicles", options=ACTIONS,
+                                                hint="Start: all vehicles start their trajectories in sync; Stop: motors off at once")
+        self.all_buttons.on_click(lambda e: self.act(e.target.value, sorted(self.rows), e.client))
+        self.plot_folder = gui.add_folder("Position error")
+        self.vehicles_folder = gui.add_folder("Vehicles")
+        self.plot = None
+        self._plot_t0 = time.monotonic()
+        self._running = True
+        threading.Thread(target=self._telemetry_loop, name="ui-telemetry", daemon=True).start()
+
+    # ---- rows ----
+    def _ensure_rows(self) -> None:
+        for vid in self.fleet.reachable():
+            if vid not in self.rows:
+                self.rows[vid] = VehicleRow(self, vid, len(self.rows))
+                v = self.fleet.vehicle(vid)
+                self._battery_subs[vid] = v.subscribe({"SYS_STATUS"}).__enter__()
+                self._rebuild_plot()
+
+    def _rebuild_plot(self) -> None:
+        if self.plot is not None:
+            self.plot.remove()
+        ids = sorted(self.rows)
+        from gcs.ui.colors import AXIS_COLORS
+
+        series = ({"label": "t [s]"},) + tuple({"label": f"vehicle {v}", "stroke": AXIS_COLORS[i % 4], "width": 1.5} for i, v in enumerate(ids))
+        data = tuple(np.zeros(2) for _ in range(len(ids) + 1))
+        with self.plot_folder:
+            self.plot = self.server.gui.add_uplot(data=data, series=series, title="Position error [m] (estimate to setpoint; 0 on the ground)",
+                                                  scales={"x": {"time": False}}, aspect=2.0)
+
+    # ---- telemetry ----
+    def _telemetry_loop(self) -> None:
+        period, next_status = 1.0 / TELEMETRY_HZ, 0.0
+        while self._running:
+            t0 = time.monotonic()
+            try:
+                self._ensure_rows()
+                for vid, row in list(self.rows.items()):
+                    v = self.fleet.vehicle(vid)
+                    est, truth = v.estimate, v.truth
+                    if est is not None:
+                        var = np.asarray(est.get("pos_var", [np.nan] * 3), float)
+                        cov = np.diag(var) if np.all(np.isfinite(var)) else None
+                        row.view.update(est["pos"], est["q"], cov,
+                                        None if truth is None else truth["pos"], None if truth is None else truth["q"])
+                if t0 >= next_status:
+                    next_status = t0 + 1.0 / STATUS_HZ
+                    self._status()
+            except Exception as exc:  # keep the loop alive; say why once
+                self.summary.content = f"Telemetry error: {exc!r}"
+            time.sleep(max(0.0, period - (time.monotonic() - t0)))
+
+    def _status(self) -> None:
+        events = list(self.fleet.events)
+        for _, vid, what in events[self._seen_events:]:
+            if what == "lost":
+                notify(self.server, f"Vehicle {vid}: link lost", "No frames from the vehicle: it hovers, then lands on its own.")
+        self._seen_events = len(events)
+        now = time.monotonic() - self._plot_t0
+        columns = [now]
+        for vid, row in sorted(self.rows.items()):
+            v = self.fleet.vehicle(vid)
+            sub = self._battery_subs.get(vid)
+            while sub is not None:
+                m = sub.get(0)
+                if m is None:
+                    break
+                row.battery = (m.voltage_battery / 1000.0, m.battery_remaining)
+            link = v.link_stats()
+            words = state_in_words(v.mode, v.custom, row.flown) if v.reachable else "link lost"
+            batt = f"{row.battery[0]:.2f} V ({row.battery[1]} %)" if row.battery else "battery ?"
+            lat = f"{link['latency_ms']:.1f} ms" if link["latency_ms"] is not None else "? ms"
+            up = " · trajectory uploaded" if row.uploaded else ""
+            row.status.content = (f"**Vehicle {vid}: {words}** · {batt} · link {link['rate_hz']:.0f} Hz, loss {100 * link['loss']:.1f} %, "
+                                  f"latency {lat}{up}")
+            err = 0.0  # on the ground (uPlot draws no NaN)
+            if v.estimate is not None and v.setpoint is not None and v.mode in ("takeoff", "hover", "follow", "landing"):
+                err = float(np.linalg.norm(np.asarray(v.estimate["pos"]) - np.asarray(v.setpoint["pos"])))
+            row.errors.append((now, err))
+            columns.append(err)
+        n = len(self.rows)
+        self.summary.content = f"{n} vehicle{'s' if n != 1 else ''} reachable" if n else "Looking for vehicles..."
+        if self.plot is not None and self.rows:
+            rows = sorted(self.rows.items())
+            length = min(len(r.errors) for _, r in rows)
+            if length >= 2:
+                t = np.array([e[0] for e in rows[0][1].errors][-length:])
+                data = [t] + [np.array([e[1] for e in r.errors][-length:]) for _, r in rows]
+                self.plot.data = tuple(data)
+
+    # ---- actions ----
+    def act(self, action: str, ids: list[int], client=None) -> None:
+        if action == "Stop":  # emergency: at once, on the callback thread, no confirmation
+            for vid in ids:
+                threading.Thread(target=self._stop_one, args=(vid, client), daemon=True).start()
+            return
+        busy = [v for v in ids if v in self._busy]
+        if busy:
+            notify(self.server, f"{action} not started", f"Vehicle {', '.join(map(str, busy))} is busy with another action.", client=client)
+            return
+        worker = {"Upload": self._upload, "Start": self._start, "Land": self._land}[action]
+        threading.Thread(target=self._run, args=(worker, action, ids, client), daemon=True).start()
+
+    def _run(self, worker, action, ids, client) -> None:
+        with self._lock:
+            self._busy.update(ids)
+        try:
+            worker(ids, client)
+        except (InputError, RuntimeError, TimeoutError) as exc:
+            notify(self.server, f"{action} failed", str(exc), client=client, auto_close=None)
+        except Exception as exc:
+            notify(self.server, f"{action} failed (internal error)", repr(exc), client=client, auto_close=None)
+        finally:
+            with self._lock:
+                self._busy.difference_update(ids)
+
+    def _prepared(self, vid: int):
+        """The trajectory this vehicle flies: shifted to its home, ground parts cut (the
+        commander takes off and lands), an approach from the hover point prepended."""
+        from gcs.flight_prep import approach, trim_ground
+
+        traj = self.plan_panel.trajectory
+        if traj is None:
+            raise InputError("nothing to upload: press Plan first (or preview a trajectory file)")
+        start = self.mission_start() if self.mission_start else None
+        p0 = traj.evaluate([0.0], 0)[0, 0, :3]
+        home0 = np.asarray(start, float) if start is not None else np.array([p0[0], p0[1], 0.0])
+        offset = self.homes[vid] - self.homes[min(self.homes)]
+        flown, height = trim_ground(traj, home0)
+        shifted = flown.shifted(offset)
+        return approach(shifted, home0 + offset + [0, 0, height]), height
+
+    def _upload(self, ids, client) -> None:
+        from gcs.link.upload import pieces_from_trajectory
+
+        for vid in ids:
+            row = self.rows[vid]
+            traj, height = self._prepared(vid)
+            pieces = pieces_from_trajectory(traj)
+            if len(pieces) > 64:
+                raise InputError(f"the trajectory has {len(pieces)} pieces; the vehicle holds 64")
+            row.progress.visible = True
+            row.status.content = f"uploading {len(pieces)} pieces..."
+            try:
+                result = self.fleet.vehicle(vid).upload(pieces)
+            except Exception as exc:
+                raise RuntimeError(f"vehicle {vid}: upload failed, its previous trajectory is kept ({exc})") from None
+            finally:
+                row.progress.visible = False
+            row.uploaded = (result.upload_id, traj, height)
+            notify(self.server, f"Vehicle {vid}: uploaded", f"{len(pieces)} pieces in {result.elapsed_s * 1e3:.0f} ms, CRC checked.",
+                   color="green", client=client, auto_close=4.0)
+
+    def _start(self, ids, client) -> None:
+        from gcs.link import dialect
+        from gcs.logs.tlog import open_new_log
+
+        d = dialect.load()
+        missing = [v for v in ids if self.rows[v].uploaded is None]
+        if missing:
+            raise InputError(f"vehicle {', '.join(map(str, missing))}: no trajectory uploaded (press Upload first)")
+        if self.logs_dir is not None:
+            self._flight_log = open_new_log(self.logs_dir)
+            self.fleet.tlog = self._flight_log
+        try:
+            vs = {vid: self.fleet.vehicle(vid) for vid in ids}
+            for vid in ids:
+                if vs[vid].arm() != d.MAV_RESULT_ACCEPTED:
+                    raise RuntimeError(f"vehicle {vid}: arming refused")
+                self.rows[vid].flown = True
+                self.rows[vid].view.clear_trail()
+            for vid in ids:
+                if vs[vid].takeoff(self.rows[vid].uploaded[2]) != d.MAV_RESULT_ACCEPTED:
+                    raise RuntimeError(f"vehicle {vid}: takeoff refused")
+            deadline = time.monotonic() + HOVER_TIMEOUT_S
+            while not all(vs[v].mode == "hover" for v in ids):
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"vehicles did not reach hover: {', '.join(f'{v}: {vs[v].mode}' for v in ids)}")
+                time.sleep(0.05)
+            time.sleep(0.5)
+            sync = self.fleet.sync_start(ids, self.clock, lead_s=0.5, upload_ids={v: self.rows[v].uploaded[0] for v in ids})
+            duration = max(self.rows[v].uploaded[1].duration for v in ids)
+            notify(self.server, "Started", f"Vehicles {', '.join(map(str, ids))} start together in 0.5 s "
+                   f"(clock offsets from TIMESYNC, round trips {max(sync['rtt_s'].values()) * 1e3:.1f} ms at most).",
+                   color="blue", client=client, auto_close=4.0)
+            # follow, then land when the trajectory is over (unless someone landed or stopped
+            # them meanwhile: the state comes with the heartbeat, so give it time to show)
+            t_start = time.monotonic()
+            end = t_start + 0.5 + duration + 0.3
+            while time.monotonic() < end:
+                following = any(vs[v].mode == "follow" for v in ids)
+                if not following and time.monotonic() - t_start > 3.0:
+                    break
+                time.sleep(0.1)
+            for vid in ids:
+                if vs[vid].mode in ("hover", "follow"):
+                    vs[vid].land()
+            deadline = time.monotonic() + 30.0
+            while time.monotonic() < deadline and not all(vs[v].mode in ("idle", "emergency") for v in ids):
+                time.sleep(0.1)
+            time.sleep(1.0)  # the log also holds the vehicles at rest on the floor
+        finally:
+            self._close_log()
+
+    def _close_log(self) -> None:
+        if self._flight_log is not None:
+            self.fleet.tlog = None
+            self._flight_log.close()
+            notify(self.server, "Flight log", f"written to {self._flight_log.path}", color="gray", auto_close=6.0)
+            if self.on_log_closed is not None:
+                self.on_log_closed(self._flight_log.path)
+            self._flight_log = None
+
+    def _land(self, ids, client) -> None:
+        for vid in ids:
+            if self.fleet.vehicle(vid).land() != 0:
+                raise RuntimeError(f"vehicle {vid}: landing refused (state {self.fleet.vehicle(vid).mode})")
+
+    def _stop_one(self, vid, client) -> None:
+        try:
+            self.fleet.vehicle(vid).emergency_stop()
+        except Exception as exc:
+            notify(self.server, f"Vehicle {vid}: Stop not confirmed", str(exc), client=client, auto_close=None)
+
+    def close(self) -> None:
+        self._running = False
+        self._close_log()

@@ -20,4 +20,4 @@ def gui_field(page, label: str):
     import re
 
     label_el = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first
-    return label_el.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]").locator("input").first
+    return label_el.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]").locator("input:not([type=hidden])").first

@@ -78,7 +78,7 @@ def serve():
 
 @pytest.fixture
 def page(browser):
-    ctx = browser.new_context(viewport={"width": 1100, "height": 720})
+    ctx = browser.new_context(viewport={"width": 960, "height": 640})  # software WebGL: keep it small
     pg = ctx.new_page()
     yield pg
     ctx.close()

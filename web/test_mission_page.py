@@ -81,15 +81,14 @@ def test_click_jobs_add_obstacle_plan_upload_fly(serve, page, tmp_path):
     page.get_by_role("button", name="Open").click()
     page.get_by_text(re.compile(r"1 vehicle, [0-9.]+ s of log")).first.wait_for(timeout=30_000)
     page.get_by_text(re.compile(r"t = 0\.00 s · vehicle 1")).first.wait_for(timeout=10_000)
-    slider = page.get_by_role("slider").last
-    slider.focus()
-    for _ in range(300):  # 15 s into the log: the vehicle is in the air
-        page.keyboard.press("ArrowRight")
+    gui_field(page, "Replay time [s]").fill("15")  # into the log: the vehicle is in the air
+    page.keyboard.press("Enter")
     page.get_by_text(re.compile(r"t = [0-9.]+ s · vehicle 1: flying")).first.wait_for(timeout=20_000)
     screenshot(page, "replay-scrubbed")
-    page.get_by_text("Speed", exact=True).first.wait_for()
+    gui_field(page, "Speed").click()
+    page.get_by_role("option", name="10x").click()
     page.get_by_role("button", name="Play").click()
-    page.get_by_text(re.compile(r"t = [0-9.]+ s · vehicle 1: landed")).first.wait_for(timeout=60_000)
+    page.get_by_text(re.compile(r"t = [0-9.]+ s · vehicle 1: landed")).first.wait_for(timeout=30_000)
     page.get_by_role("button", name="Pause").click()
 
 

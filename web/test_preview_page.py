@@ -3,7 +3,7 @@ preview charts and a ghost vehicle moved by the time slider."""
 
 import pytest
 
-from browser_helpers import screenshot
+from browser_helpers import gui_field, screenshot
 
 pytestmark = pytest.mark.browser
 
@@ -23,10 +23,8 @@ def test_preview_page_shows_trajectory_plots_and_slider(serve, page):
     page.get_by_text("t = 0.00 s").first.wait_for(timeout=10_000)
     screenshot(page, "preview-start")
     # move the time slider: the readout follows the ghost vehicle
-    slider = page.get_by_role("slider").first
-    slider.focus()
-    for _ in range(200):
-        page.keyboard.press("ArrowRight")
+    gui_field(page, "Time [s]").fill("2")
+    page.keyboard.press("Enter")
     page.get_by_text("t = 2.00 s").first.wait_for(timeout=20_000)
     screenshot(page, "preview-t2")
 

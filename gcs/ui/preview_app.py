@@ -81,7 +81,7 @@ class TrajectoryPreview:
             f"Path colour: blue slow, yellow fast, red infeasible."
         )
         self._rebuild_charts(t, s)
-        self.slider.max = float(traj.duration)
+        self.slider.max = round(float(traj.duration), 2)
         self.slider.value = 0.0
         self.ghost.visible = True
         self._show_time(0.0)

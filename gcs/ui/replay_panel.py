@@ -75,7 +75,7 @@ class ReplayPanel:
             self.views = {vid: VehicleView(self.server, f"replay-{vid}", i) for i, vid in enumerate(vehicles)}
         self.info.content = (f"**{path.name}**: {len(vehicles)} vehicle{'s' if len(vehicles) != 1 else ''}, "
                              f"{duration:.1f} s of log (times as recorded by the ground).")
-        self.slider.max = max(duration, 0.05)
+        self.slider.max = round(max(duration, 0.05), 2)
         self.slider.disabled = False
         self._draw_plot()
         self.slider.value = 0.0

@@ -247,19 +247,21 @@ def to_dict(m: Mission) -> dict:
     }
 
 
+def read_json(path):
+    """A JSON file's document; errors name the file (and line and column)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: line {exc.lineno} column {exc.colno}: invalid JSON: {exc.msg}") from None
+
+
 def load(path) -> Mission:
     """Read and validate a mission file. Errors name the file and the field path."""
-    p = Path(path)
-    src = str(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{src}: cannot read: {exc.strerror or exc}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{src}: line {exc.lineno} column {exc.colno}: invalid JSON: {exc.msg}") from None
-    return from_dict(doc, source=src)
+    return from_dict(read_json(path), source=str(path))
 
 
 def save(path, mission: Mission) -> None:

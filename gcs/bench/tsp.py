@@ -10,7 +10,6 @@ solver with three priority classes and checks the class order in every instance.
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 

@@ -19,7 +19,6 @@ offsets, "start at T"), waits for the end, lands, and computes from the flight l
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import tempfile

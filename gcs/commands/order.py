@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from gcs.cli import print_json
 
-# literal so that `gcs --help` does not import numba; tests check it against tsp.SOLVERS
-SOLVERS = ("auto", "ils", "thesis-ga", "held-karp")
-DEFAULT_SOLVER = "auto"
+from gcs.planning.solvers import DEFAULT_SOLVER, SOLVERS
 
 
 def register(sub) -> None:

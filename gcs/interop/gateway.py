@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import select
-import signal
 import socket
 import sys
 import threading
@@ -125,13 +124,7 @@ def main(argv=None) -> int:
     g = UdpGateway(args.vehicle, peer=_hostport(args.udp), bind_port=args.bind_port,
                    listen=args.listen, connect=args.connect, log=args.log)
     print(f"READY udp_port={g.udp_port}", flush=True)
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *a: stop.set())
-    try:
-        while not stop.wait(0.2):
-            pass
-    except KeyboardInterrupt:
-        pass
+    transport.wait_until_stopped()
     g.close()
     return 0
 

@@ -123,15 +123,7 @@ def _r(x, nd=6) -> list[float]:
 
 
 def read_json(path) -> dict:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: line {exc.lineno} column {exc.colno}: invalid JSON: {exc.msg}") from None
+    return mission_io.read_json(path)
 
 
 def parse_origin(src, value, path="origin") -> Origin:

@@ -255,15 +255,7 @@ def run(args) -> int:
                serial=args.serial, baud=args.baud, listen=args.listen, connect=args.connect,
                loss=args.loss, seed=args.seed, silence_timeout=args.silence_timeout)
     print(f"READY udp_port={b.udp_port or 0}", flush=True)
-    stop = threading.Event()
-    import signal
-
-    signal.signal(signal.SIGTERM, lambda *a: stop.set())
-    try:
-        while not stop.wait(0.2):
-            pass
-    except KeyboardInterrupt:
-        pass
+    transport.wait_until_stopped()
     b.close()
     return 0
 

@@ -57,3 +57,18 @@ def config(listen: list[str] | None = None, connect: list[str] | None = None) ->
 
 def open_session(listen: list[str] | None = None, connect: list[str] | None = None):
     return zenoh.open(config(listen, connect))
+
+
+def wait_until_stopped() -> None:
+    """Block until SIGTERM or Ctrl-C: the main loop of the bridge and gateway processes
+    (their work runs in Zenoh and socket threads)."""
+    import signal
+    import threading
+
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *a: stop.set())
+    try:
+        while not stop.wait(0.2):
+            pass
+    except KeyboardInterrupt:
+        pass

@@ -32,8 +32,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-SOLVERS = ("auto", "ils", "thesis-ga", "held-karp")
-DEFAULT_SOLVER = "auto"
+from gcs.planning.solvers import DEFAULT_SOLVER, SOLVERS  # noqa: E402,F401
 HELD_KARP_MAX_NODES = 16
 AUTO_EXACT_MAX_JOBS = 12  # Held-Karp: 2^12 12^2 steps, about a millisecond
 BIG = 1e300  # stands in for +inf inside numba kernels (blocked edges, thesis 3.2)

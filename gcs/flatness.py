@@ -61,6 +61,12 @@ def _cross(a, b):
     return out
 
 
+def _rows(a, b, c):
+    out = np.empty((3, a.shape[0]))
+    out[0], out[1], out[2] = a, b, c
+    return out
+
+
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
@@ -109,10 +115,13 @@ def flat_states(
     p = get_params(params)
     P = np.ascontiguousarray(np.asarray(pos, dtype=float).transpose(0, 2, 1))  # (5, 3, N)
     yaw = np.asarray(yaw, dtype=float)
+    if not (np.isfinite(P).all() and np.isfinite(yaw).all()):
+        raise ValueError("flat outputs must be finite (a NaN or inf in position or yaw derivatives)")
     n = P.shape[2]
     m, g = p.mass, p.gravity
     zeros, ones = np.zeros(n), np.ones(n)
-    e3 = np.stack([zeros, zeros, ones])
+    e3 = np.zeros((3, n))
+    e3[2] = 1.0
 
     # attitude (3.7)-(3.10)
     acc = P[2].copy()
@@ -120,20 +129,22 @@ def flat_states(
     z_b, acc_norm, free_fall = _unit(acc, e3, _EPS_ACC)
     thrust = m * acc_norm  # (3.8)
     cpsi, spsi = np.cos(yaw[0]), np.sin(yaw[0])
-    x_c = np.stack([cpsi, spsi, zeros])
-    y_c = np.stack([-spsi, cpsi, zeros])  # y_G turned by psi about z_G
+    x_c = _rows(cpsi, spsi, zeros)
+    y_c = _rows(-spsi, cpsi, zeros)  # y_G turned by psi about z_G
     # fallback when y_C || z_B: x_C is then perpendicular to z_B and continues x_B
     x_b, _, axis_singular = _unit(_cross(y_c, z_b), x_c, _EPS_AXIS)
     y_b = _cross(z_b, x_b)
-    R = np.stack([x_b, y_b, z_b], 1)  # (3, 3, N), columns x_B, y_B, z_B
+    R = np.empty((3, 3, n))  # columns x_B, y_B, z_B
+    R[:, 0], R[:, 1], R[:, 2] = x_b, y_b, z_b
 
     # A = [x_B y_C z_G]^-1 R, (3.17); the inverse by cross products (rows), whose
     # determinant is x_B . (y_C x z_G) = x_B . x_C = cos(theta)
     det, det_singular = _safe_divisor(_dot(x_b, x_c), _EPS_DET)
-    # y_C x z_G = x_C, z_G x x_B = (-x_B,y, x_B,x, 0)
-    M_inv = np.stack([x_c, np.stack([-x_b[1], x_b[0], zeros]), _cross(x_b, y_c)]) / det  # (3, 3, N)
-    # only A's third row is needed on its own: A eta_dot = M^-1 (R omega) otherwise
-    a31, a32, a33 = (_dot(M_inv[2], R[:, j]) for j in range(3))
+    inv_det = 1.0 / det
+    # rows of M^-1 times det: y_C x z_G = x_C, z_G x x_B = (-x_B,y, x_B,x, 0), x_B x y_C
+    row3 = _cross(x_b, y_c) * inv_det
+    # only A's third row is needed on its own: A omega = M^-1 (R omega) otherwise
+    a31, a32, a33 = (_dot(row3, R[:, j]) for j in range(3))
     a33, a33_singular = _safe_divisor(a33, _EPS_DET)
     thrust_safe = np.maximum(thrust, m * _EPS_ACC)
 
@@ -144,9 +155,10 @@ def flat_states(
     wx = -_dot(y_b, h_w)  # (3.15)
     wy = _dot(x_b, h_w)  # (3.16)
     wz = (yaw[1] - a31 * wx - a32 * wy) / a33  # (3.18)
-    omega = np.stack([wx, wy, wz])
+    omega = _rows(wx, wy, wz)
     omega_g = _matvec(R, omega)  # world-frame rates
-    euler_rates = _matvec(M_inv, omega_g)  # (3.19)-(3.20): A omega; row 3 is psi_dot
+    # (3.19)-(3.20): phi_dot, theta_dot = rows 1, 2 of M^-1 omega_G; psi_dot is the flat output
+    euler_rates = _rows(_dot(x_c, omega_g) * inv_det, (x_b[0] * omega_g[1] - x_b[1] * omega_g[0]) * inv_det, yaw[1])
 
     # angular accelerations (3.21)-(3.29), with the corrections in the module notes
     v = m * P[4] - _cross(omega_g, _cross(omega_g, thrust * z_b))  # (3.22)
@@ -154,9 +166,9 @@ def flat_states(
     ax = -_dot(y_b, h_a)  # (3.25)
     ay = _dot(x_b, h_a)  # (3.26)
     m_dot_eta = euler_rates[0] * _cross(omega_g, x_b) + euler_rates[1] * yaw[1] * (-x_c)  # z_G x y_C = -x_C
-    b3 = -_dot(M_inv[2], m_dot_eta)  # third element of b, (3.28)
+    b3 = -_dot(row3, m_dot_eta)  # third element of b, (3.28)
     az = (yaw[2] - b3 - a31 * ax - a32 * ay) / a33  # (3.29)
-    alpha = np.stack([ax, ay, az])
+    alpha = _rows(ax, ay, az)
 
     # torques (3.30): tau = I alpha + omega x I omega
     I = np.asarray(p.inertia_diag)[:, None]
@@ -166,8 +178,9 @@ def flat_states(
     wrench = np.vstack([thrust[None], torque])  # (4, N)
     sq = np.linalg.inv(mixer(p, configuration)) @ wrench
     rotor_ok = np.all((sq >= p.omega_min**2 - 1e-9) & (sq <= p.omega_max**2 * (1 + 1e-12)), axis=0)
-    rotor_speed = np.clip(np.sqrt(np.clip(sq, 0.0, None)), p.omega_min, p.omega_max)
-    pwm = rotor_thrust_to_duty(p.k * rotor_speed**2, p)
+    sq_sat = np.clip(sq, p.omega_min**2, p.omega_max**2)  # S_Omega on the squares
+    rotor_speed = np.sqrt(sq_sat)
+    pwm = rotor_thrust_to_duty(p.k * sq_sat, p)
 
     singular = free_fall | axis_singular | det_singular | a33_singular
     t_min, _ = thrust_limits(p)
@@ -177,16 +190,16 @@ def flat_states(
         reasons["body_rate"] = np.sqrt(_dot(omega, omega)) > max_body_rate
     feasible = ~(singular | ~rotor_ok | ~thrust_ok | reasons.get("body_rate", False))
 
-    finite = lambda a: np.nan_to_num(a, nan=0.0, posinf=0.0, neginf=0.0)  # noqa: E731
+    # every division above has a guarded divisor, so finite inputs give finite outputs
     return FlatStates(
-        rotation=np.ascontiguousarray(R.transpose(2, 0, 1)),
+        rotation=R.transpose(2, 0, 1),
         quaternion=quat_continuous(_quaternion(R)),
-        omega=finite(omega.T),
-        alpha=finite(alpha.T),
-        euler_rates=finite(euler_rates.T),
-        thrust=finite(thrust),
-        thrust_rate=finite(thrust_rate),
-        torque=finite(torque.T),
+        omega=omega.T,
+        alpha=alpha.T,
+        euler_rates=euler_rates.T,
+        thrust=thrust,
+        thrust_rate=thrust_rate,
+        torque=torque.T,
         rotor_speed=rotor_speed.T,
         pwm=pwm.T,
         feasible=feasible,

@@ -81,6 +81,11 @@ def test_body_rates_and_accelerations_match_finite_differences(yaw_trajectory):
     np.testing.assert_allclose(s.omega, omega_fd, atol=1e-6)
     alpha_fd = (sp.omega - sm.omega) / (2 * h)
     np.testing.assert_allclose(s.alpha, alpha_fd, atol=1e-4 * max(1.0, np.abs(s.alpha).max()))
+    # ZYX angle rates (3.19)-(3.20) by finite differences of the angles
+    from gcs.model.rotation import quat_to_euler
+
+    eta_fd = (quat_to_euler(sp.quaternion) - quat_to_euler(sm.quaternion)) / (2 * h)
+    np.testing.assert_allclose(s.euler_rates, eta_fd, atol=1e-5)
     # thrust rate, and the quaternion is the one of the rotation
     np.testing.assert_allclose(s.thrust_rate, (sp.thrust - sm.thrust) / (2 * h), rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(quat_to_matrix(s.quaternion), s.rotation, atol=1e-12)
@@ -170,6 +175,13 @@ def test_singular_samples_are_flagged_and_finite():
     assert not s.feasible[0] and not s.feasible[1] and s.feasible[2]
     for a in (s.quaternion, s.omega, s.alpha, s.torque, s.thrust, s.rotor_speed, s.pwm):
         assert np.all(np.isfinite(a))
+
+
+def test_non_finite_flat_outputs_are_refused():
+    pos = np.zeros((5, 2, 3))
+    pos[2, 1, 0] = np.nan
+    with pytest.raises(ValueError, match="must be finite"):
+        flat_states(pos, np.zeros((3, 2)), P)
 
 
 def test_feasibility_flags_aggressive_motion(yaw_trajectory):

@@ -34,6 +34,10 @@ from gcs.link import transport
 
 REPO = Path(__file__).resolve().parents[1]
 SENSORS = ("perfect", "uwb-toa", "uwb-tdoa", "mocap", "flow-laser")
+# Table 6.1 (m): the UWB anchors the SITL ranges to, as in firmware/sitl/sitl_sensors.c
+# (tests/test_sitl_anchors.py checks that the two agree); the web UI draws them.
+UWB_ANCHORS_TABLE_6_1 = ((-1.5, -3.0, 3.0), (-1.5, 0.0, 0.0), (-1.5, 3.0, 3.0),
+                         (1.5, 3.0, 0.0), (1.5, 0.0, 3.0), (1.5, -3.0, 0.0))
 
 # SE(3) gains the SITL gives the core by default (a copy of the named set with these
 # values; the core's code is unchanged). Workaround, to be replaced by the core's own

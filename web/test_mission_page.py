@@ -124,3 +124,22 @@ def test_save_and_a_broken_file(serve, page, tmp_path):
     page.get_by_role("button", name="Undo").click()
     page.get_by_text("5 jobs, 0 obstacles").first.wait_for(timeout=10_000)
     screenshot(page, "mission-load-error")
+
+
+def test_two_tabs_see_the_same_mission(serve, browser, tmp_path):
+    """Every tab edits the one mission on the server: a job added in one appears in
+    the other, and so does an undo."""
+    _, url = _serve_demo(serve, tmp_path, "--vehicles", "0")
+    ctx = browser.new_context(viewport={"width": 960, "height": 640})
+    first, second = ctx.new_page(), ctx.new_page()
+    for p in (first, second):
+        p.goto(url)
+        p.get_by_text("Connected").first.wait_for(timeout=60_000)
+        p.get_by_text("4 jobs, 0 obstacles").first.wait_for(timeout=30_000)
+    box = first.locator("canvas").first.bounding_box()
+    first.mouse.click(box["x"] + box["width"] / 2 - 70, box["y"] + box["height"] / 2 + 20)
+    second.get_by_text("5 jobs, 0 obstacles").first.wait_for(timeout=20_000)
+    assert "J1" in second.locator("table.gcs-jobs tr td:first-child").all_inner_texts()
+    second.get_by_role("button", name="Undo").click()
+    first.get_by_text("4 jobs, 0 obstacles").first.wait_for(timeout=20_000)
+    ctx.close()

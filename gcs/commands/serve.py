@@ -72,7 +72,7 @@ def run(args) -> int:
         server = viser.ViserServer(host=args.host, port=args.port, label="gcs", verbose=False)
         app = GcsApp(server, state, missions_dir, args.params, trajectories, fleet=fleet,
                      homes=None if sim is None else dict(zip(sim.ids, sim.homes)), clock=None if sim is None else sim.clock,
-                     logs_dir=Path(args.logs))
+                     logs_dir=Path(args.logs), anchors=_anchors(args))
         if first is not None:
             app.plan_panel.preview.load(first, Path(args.trajectory).name)
         print(f"gcs serve: open http://{args.host}:{server.get_port()} in a browser (Ctrl-C to stop)", flush=True)
@@ -86,6 +86,14 @@ def run(args) -> int:
         if sim is not None:
             sim.stop()
     return 0
+
+
+def _anchors(args):
+    if not args.vehicles or not args.sensors.startswith("uwb"):
+        return None
+    from gcs.sitl import UWB_ANCHORS_TABLE_6_1
+
+    return UWB_ANCHORS_TABLE_6_1
 
 
 def _start_vehicles(args, state):

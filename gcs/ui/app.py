@@ -15,7 +15,8 @@ from gcs.ui.plan_panel import PlanPanel
 
 class GcsApp:
     def __init__(self, server: viser.ViserServer, state: MissionState, missions_dir: Path, params="crazyflie2",
-                 trajectories: dict[str, Path] | None = None, fleet=None, homes=None, clock=None, logs_dir=None):
+                 trajectories: dict[str, Path] | None = None, fleet=None, homes=None, clock=None, logs_dir=None,
+                 anchors=None):
         self.server = server
         self.params = get_params(params)
         server.gui.configure_theme(control_width="large", dark_mode=False)
@@ -24,6 +25,9 @@ class GcsApp:
         server.initial_camera.look_at = (0.0, 0.0, 0.0)
         server.scene.add_frame("/world", axes_length=0.3, axes_radius=0.008)
         self.status = server.gui.add_markdown("**Connected** to gcs")
+        for i, a in enumerate(anchors or ()):  # UWB anchors the vehicles range to
+            server.scene.add_box(f"/anchors/{i + 1}", color=(90, 60, 160), dimensions=(0.08, 0.08, 0.08), position=tuple(a))
+            server.scene.add_label(f"/anchors/{i + 1}/label", f"UWB {i + 1}", position=(0, 0, 0.08))
         tabs = server.gui.add_tab_group()
         self.plan_panel = None
         with tabs.add_tab("Mission", viser.Icon.MAP_PIN):

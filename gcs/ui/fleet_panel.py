@@ -81,6 +81,19 @@ class FleetPanel:
         self._plot_t0 = time.monotonic()
         self._running = True
         threading.Thread(target=self._telemetry_loop, name="ui-telemetry", daemon=True).start()
+        threading.Thread(target=self._latency_loop, name="ui-latency", daemon=True).start()
+
+    def _latency_loop(self) -> None:
+        """A TIMESYNC round trip per vehicle every few seconds: the link latency shown."""
+        while self._running:
+            time.sleep(3.0)
+            for vid in list(self.rows):
+                if vid in self._busy:
+                    continue  # an upload or a start is using the link
+                try:
+                    self.fleet.vehicle(vid).timesync(self.clock, samples=1, timeout=0.2)
+                except Exception:
+                    pass
 
     # ---- rows ----
     def _ensure_rows(self) -> None:

@@ -119,7 +119,7 @@ def flat_states(
         raise ValueError("flat outputs must be finite (a NaN or inf in position or yaw derivatives)")
     n = P.shape[2]
     m, g = p.mass, p.gravity
-    zeros, ones = np.zeros(n), np.ones(n)
+    zeros = np.zeros(n)
     e3 = np.zeros((3, n))
     e3[2] = 1.0
 

@@ -110,7 +110,7 @@ def _vec3(src, path, value) -> np.ndarray:
 
 def _box(src, path, value, kind="box") -> Box:
     if not isinstance(value, dict):
-        raise _err(src, path, f"expected an object with min and max")
+        raise _err(src, path, "expected an object with min and max")
     for key in ("min", "max"):
         if key not in value:
             raise _err(src, f"{path}.{key}", "missing")

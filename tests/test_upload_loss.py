@@ -43,8 +43,10 @@ def test_60_pieces_under_30_percent_loss_20_of_20(lossy_vehicle):
     retries = 0
     for k in range(20):
         pieces = random_pieces(rng, 60)
-        r = v.upload(pieces, retry_timeout=0.006, max_retries=200)
+        seen = []
+        r = v.upload(pieces, retry_timeout=0.006, max_retries=200, progress=lambda n, c: seen.append((n, c)))
         assert r.crc32 == up.crc32(pieces)
+        assert max(seen) == (60, 60) and all(1 <= n <= c == 60 for n, c in seen)  # progress seen
         back = v.download(60, retry_timeout=0.006, max_retries=200)
         assert [p.packed() for p in back] == [p.packed() for p in pieces], f"upload {k} differs"
         ok += 1

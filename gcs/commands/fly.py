@@ -202,7 +202,6 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         clock.wait(0.5)
         sync = fleet.sync_start(ids, clock, lead_s=0.5, upload_ids={v: uploads[v].upload_id for v in ids})
         starts = sync["starts"]
-        sim_t0 = clock.now_us()
         if cut_link_at_s is not None:
             clock.wait(0.5 + cut_link_at_s)
             idx = ids.index(cut_vehicle)

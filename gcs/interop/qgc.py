@@ -493,7 +493,6 @@ def mission_to_plan(m: mission_io.Mission, origin: Origin, order: list[str] | No
     """Convert a mission to a .plan document. `order`: job ids in flying order
     (default: by priority, then file order). The planned home is the mission's start."""
     notes: list[str] = []
-    src = m.source
     lat, lon, h = origin.to_geodetic(m.start)
     home = Origin(float(lat), float(lon), float(h))
 

@@ -76,10 +76,11 @@ class UploadResult:
 
 
 def upload(vehicle, pieces: list[Piece], *, retry_timeout: float = 0.02, max_retries: int = 50,
-           deadline_s: float = 60.0, upload_id: int | None = None) -> UploadResult:
+           deadline_s: float = 60.0, upload_id: int | None = None, progress=None) -> UploadResult:
     """Uploads `pieces` to a fleet vehicle (an object with `mav`, `send(msg)` and
     `subscribe(types)`). Raises UploadError when the vehicle refuses or stops
-    answering."""
+    answering. progress(n, count), if given, is called as the vehicle asks for piece
+    n - 1 (so the page can show how far the upload is)."""
     if not pieces:
         raise InputError("trajectory: no pieces to upload")
     mod = vehicle.dialect
@@ -110,6 +111,8 @@ def upload(vehicle, pieces: list[Piece], *, retry_timeout: float = 0.02, max_ret
             if m.get_type() == "TRAJECTORY_PIECE_REQUEST":
                 if m.seq < count:
                     p = pieces[m.seq]
+                    if progress is not None:
+                        progress(m.seq + 1, count)
                     vehicle.send(vehicle.mav.trajectory_piece_encode(
                         tgt, 1, uid, m.seq, count, p.type, p.duration32(), p.coeffs32()))
                     sent += 1

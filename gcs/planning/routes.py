@@ -35,7 +35,6 @@ class Routes:
     _pred: np.ndarray
 
     def path(self, i: int, j: int) -> np.ndarray:
-        n = len(self.points)
         if not np.isfinite(self.length[i, j]):
             raise ValueError(f"no route from point {i} to point {j}")
         allp = np.vstack([self.points, self.nodes])

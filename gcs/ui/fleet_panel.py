@@ -46,7 +46,7 @@ class VehicleRow:
         gui = panel.server.gui
         with panel.vehicles_folder:
             self.status = gui.add_markdown(f"**Vehicle {vid}**: waiting for telemetry")
-            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.progress = gui.add_progress_bar(0.0, visible=False)
             self.buttons = gui.add_button_group(f"Vehicle {vid}", options=ACTIONS)
             self.buttons.on_click(lambda e: panel.act(e.target.value, [self.vid], e.client))
         self.view = VehicleView(panel.server, f"vehicle-{vid}", index)
@@ -227,10 +227,15 @@ class FleetPanel:
             pieces = pieces_from_trajectory(traj)
             if len(pieces) > 64:
                 raise InputError(f"the trajectory has {len(pieces)} pieces; the vehicle holds 64")
+            row.progress.value = 0.0
             row.progress.visible = True
             row.status.content = f"uploading {len(pieces)} pieces..."
+
+            def shown(done, count, bar=row.progress):
+                bar.value = 100.0 * done / count
+
             try:
-                result = self.fleet.vehicle(vid).upload(pieces)
+                result = self.fleet.vehicle(vid).upload(pieces, progress=shown)
             except Exception as exc:
                 raise RuntimeError(f"vehicle {vid}: upload failed, its previous trajectory is kept ({exc})") from None
             finally:

@@ -98,8 +98,20 @@ def test_save_and_a_broken_file(serve, page, tmp_path):
     page.get_by_text("Connected").first.wait_for(timeout=60_000)
     page.get_by_text("4 jobs, 0 obstacles").first.wait_for(timeout=30_000)
     canvas = page.locator("canvas").first.bounding_box()
-    page.mouse.click(canvas["x"] + canvas["width"] / 2 + 70, canvas["y"] + canvas["height"] / 2 + 10)
+    spot = (canvas["x"] + canvas["width"] / 2 + 70, canvas["y"] + canvas["height"] / 2 + 10)
+    page.mouse.click(*spot)
     page.get_by_text("5 jobs, 0 obstacles").first.wait_for(timeout=20_000)
+    # select it (a click where a job stands selects it) and edit its fields
+    page.mouse.click(*spot)
+    page.get_by_text("Job J1").first.wait_for(timeout=10_000)
+    for label, value in (("Priority", "2"), ("Dwell [s]", "1.5"), ("Height [m]", "1.4")):
+        gui_field(page, label).fill(value)
+        page.keyboard.press("Enter")
+    row = page.locator("table.gcs-jobs tr").filter(has_text="J1").first
+    page.wait_for_function("() => [...document.querySelectorAll('table.gcs-jobs tr')].some("
+                           "r => r.innerText.includes('J1') && r.innerText.includes('1.40') && r.innerText.includes('1.5'))",
+                           timeout=10_000)
+    assert "\t2\t" in row.inner_text() or " 2 " in row.inner_text().replace("\t", " ")
     page.get_by_role("button", name="Add obstacle").click()
     page.get_by_text("5 jobs, 1 obstacles").first.wait_for(timeout=20_000)
     # save, then a file that does not load: the error names the field, nothing lost

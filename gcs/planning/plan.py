@@ -97,9 +97,13 @@ def _solve_leg(leg, samples):
 
 
 def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float = rt.DEFAULT_MARGIN,
-                 samples: int = 10, check_rate_hz: float = 100.0) -> Plan:
+                 samples: int = 10, check_rate_hz: float = 100.0, progress=None) -> Plan:
+    """progress(fraction, stage), if given, is called as the stages advance (the web
+    UI's progress bar)."""
+    report = progress or (lambda fraction, stage: None)
     times = {}
     t0 = time.perf_counter()
+    report(0.05, "routing around obstacles and ordering the jobs")
     ordering = order_mission(m, solver=solver, seed=seed, margin=margin)
     times["route"] = ordering.route_ms
     times["order"] = ordering.solve_ms
@@ -113,7 +117,9 @@ def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float 
     corridor_legs = stretch_rounds = 0
     clock = 0.0
     rest_idx = [i for i, (_, _, r) in enumerate(seq) if r]
-    for a, b in zip(rest_idx[:-1], rest_idx[1:]):
+    legs = list(zip(rest_idx[:-1], rest_idx[1:]))
+    for leg_no, (a, b) in enumerate(legs):
+        report(0.2 + 0.6 * leg_no / len(legs), f"minimum-snap leg {leg_no + 1} of {len(legs)}")
         pts = np.array([np.asarray(p, float) for p, _, _ in seq[a : b + 1]])
         seg_len = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         seg_T = np.array([timing.trapezoid_time(L, v_max, a_max) for L in seg_len])
@@ -167,6 +173,7 @@ def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float 
     times["minsnap"] = (time.perf_counter() - t_ms) * 1e3 - feas_ms
     times["feasibility"] = feas_ms
     tv = time.perf_counter()
+    report(0.85, "verifying clearance, dwell, priorities and feasibility")
     checks = verify(m, traj, ordering.order, job_times, check_rate_hz)
     times["verify"] = (time.perf_counter() - tv) * 1e3
     times["total"] = (time.perf_counter() - t0) * 1e3

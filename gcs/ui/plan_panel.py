@@ -16,7 +16,7 @@ import numpy as np
 from gcs.errors import InputError
 from gcs.trajectory import Trajectory
 from gcs.ui.notify import notify
-from gcs.ui.preview_app import TrajectoryPreview
+from gcs.ui.trajectory_preview import TrajectoryPreview
 
 
 @dataclass

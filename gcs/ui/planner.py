@@ -11,9 +11,7 @@ def plan_mission(mission, progress=None):
     """Plan a validated mission; InputError (unreachable job, ...) passes through."""
     from gcs.ui.plan_panel import PlanOutcome
 
-    if progress is not None:
-        progress(0.1, "ordering the jobs, routing around obstacles, fitting the trajectory")
-    plan = _plan(mission)
+    plan = _plan(mission, progress=progress)
     traj = plan.trajectory
     knots = traj.evaluate(traj.starts, derivatives=0)[0, :, :3]
     dense = traj.evaluate(np.linspace(0.0, traj.duration, max(200, int(traj.duration * 50))), derivatives=0)[0, :, :3]

@@ -25,7 +25,7 @@ import numpy as np
 
 from gcs.model.params import get_params
 from gcs.model.rotation import matrix_to_quat, quat_continuous
-from gcs.model.rotors import mixer, rotor_thrust_to_duty, thrust_limits, thrust_upper_bound
+from gcs.model.rotors import mixer, rotor_thrust_to_duty, saturate_squares, thrust_limits, thrust_upper_bound
 
 _EPS_ACC = 1e-3  # m/s^2: below this |p_ddot + g z_G| the thrust direction is undefined
 _EPS_AXIS = 1e-6  # |y_C x z_B| below this: x_B undefined by (3.9)
@@ -177,8 +177,7 @@ def flat_states(
     # rotor speeds and PWM through (2.11) and (4.1)
     wrench = np.vstack([thrust[None], torque])  # (4, N)
     sq = np.linalg.inv(mixer(p, configuration)) @ wrench
-    rotor_ok = np.all((sq >= p.omega_min**2 - 1e-9) & (sq <= p.omega_max**2 * (1 + 1e-12)), axis=0)
-    sq_sat = np.clip(sq, p.omega_min**2, p.omega_max**2)  # S_Omega on the squares
+    sq_sat, rotor_ok = saturate_squares(sq, p, axis=0)  # S_Omega on the squares
     rotor_speed = np.sqrt(sq_sat)
     pwm = rotor_thrust_to_duty(p.k * sq_sat, p)
 

@@ -1,6 +1,7 @@
-"""Preparing a trajectory for flight on a vehicle whose commander takes off, hovers
-and lands by itself: cut the parts on the floor, and approach the trajectory's start
-from the hover point. Used by `gcs fly` and by the Fleet tab of the web UI."""
+"""Preparing a flight on vehicles whose commander takes off, hovers and lands by
+itself: cut the trajectory's parts on the floor, approach its start from the hover
+point, and arm and take off to hover. Used by `gcs fly` and by the Fleet tab of the web
+UI, on the simulated (lock-step) clock or the wall clock alike."""
 
 from __future__ import annotations
 
@@ -42,3 +43,35 @@ def trim_ground(traj, home, h0: float = 0.3):
     if up.size == 0:
         raise InputError(f"the trajectory never climbs {h0} m above its home")
     return traj.restricted(t[up[0]], t[up[-1]]), h0
+
+
+TAKEOFF_SPEED = 0.5  # m/s, about the commander's climb (for a timeout, not a setpoint)
+
+
+def wait_until(clock, cond, timeout_s: float, step_s: float = 0.05, settle=None) -> bool:
+    """Runs the (simulated or wall) clock until cond() holds or timeout_s of it passed."""
+    t_end = clock.now_us() + int(timeout_s * 1e6)
+    while clock.now_us() < t_end:
+        if cond():
+            return True
+        clock.wait(step_s)
+        if settle:
+            settle()
+    return cond()
+
+
+def arm_and_take_off(vehicles: dict, heights: dict, clock, settle=None) -> None:
+    """Arms every vehicle, sends each its takeoff to heights[id], and waits until all
+    hover. RuntimeError names the vehicle that refused or did not get there."""
+    from gcs.link import dialect
+
+    accepted = dialect.load().MAV_RESULT_ACCEPTED
+    for vid, v in vehicles.items():
+        if v.arm() != accepted:
+            raise RuntimeError(f"vehicle {vid}: arming refused")
+    for vid, v in vehicles.items():
+        if v.takeoff(heights[vid]) != accepted:
+            raise RuntimeError(f"vehicle {vid}: takeoff refused")
+    timeout = max(heights.values()) / TAKEOFF_SPEED + 12.0
+    if not wait_until(clock, lambda: all(v.mode == "hover" for v in vehicles.values()), timeout, settle=settle):
+        raise RuntimeError("vehicles did not reach hover: " + ", ".join(f"{vid}: {v.mode}" for vid, v in vehicles.items()))

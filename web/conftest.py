@@ -13,19 +13,8 @@ import time
 
 import pytest
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
+from gcs.headless_chromium import CHROMIUM, VIEWPORT, launch
+from gcs.link.transport import free_port
 
 @pytest.fixture(scope="session")
 def browser():
@@ -35,9 +24,8 @@ def browser():
         pytest.skip(f"{CHROMIUM} not installed")
     from playwright.sync_api import sync_playwright
 
-    # Playwright gives every launch a fresh temporary profile (its own --user-data-dir)
     with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        b = launch(pw)
         yield b
         b.close()
 
@@ -78,7 +66,7 @@ def serve():
 
 @pytest.fixture
 def page(browser):
-    ctx = browser.new_context(viewport={"width": 960, "height": 640})  # software WebGL: keep it small
+    ctx = browser.new_context(viewport=VIEWPORT)
     pg = ctx.new_page()
     yield pg
     ctx.close()

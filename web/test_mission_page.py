@@ -10,6 +10,8 @@ import pytest
 
 from browser_helpers import gui_field, screenshot
 
+from gcs.headless_chromium import VIEWPORT
+
 pytestmark = pytest.mark.browser
 
 # the canvas centre shows the room centre (initial camera looks at it); these offsets
@@ -142,7 +144,7 @@ def test_two_tabs_see_the_same_mission(serve, browser, tmp_path):
     """Every tab edits the one mission on the server: a job added in one appears in
     the other, and so does an undo."""
     _, url = _serve_demo(serve, tmp_path, "--vehicles", "0")
-    ctx = browser.new_context(viewport={"width": 960, "height": 640})
+    ctx = browser.new_context(viewport=VIEWPORT)
     first, second = ctx.new_page(), ctx.new_page()
     for p in (first, second):
         p.goto(url)

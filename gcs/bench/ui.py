@@ -9,7 +9,6 @@ what the page actually received, after the server, the websocket and the decoder
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -18,10 +17,6 @@ import time
 NAME = "ui"
 HELP = "pose updates per second per vehicle reaching the web page, 3 SITL vehicles (target >= 30 Hz)"
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--enable-unsafe-swiftshader"]
 COUNTER = r"""
 (() => {
   window.__gcsPoses = {};
@@ -58,25 +53,22 @@ def add_arguments(p) -> None:
     p.add_argument("--sensors", default="mocap")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def run(args) -> dict:
     from playwright.sync_api import sync_playwright
 
+    from gcs.headless_chromium import CHROMIUM, VIEWPORT, launch
+    from gcs.link.transport import free_port
+
     if not os.path.exists(CHROMIUM):
         raise RuntimeError(f"{CHROMIUM} is needed (apt-get install chromium)")
-    port = _free_port()
+    port = free_port()
     serve = subprocess.Popen([sys.executable, "-m", "gcs.cli", "serve", "--port", str(port), "--vehicles", str(args.vehicles),
                               "--sensors", args.sensors, "--logs", tempfile.mkdtemp(prefix="gcs-bench-logs-")],
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-            page = browser.new_page(viewport={"width": 960, "height": 640})
+            browser = launch(pw)
+            page = browser.new_page(viewport=VIEWPORT)
             page.add_init_script(COUNTER)
             deadline = time.monotonic() + 60
             while True:

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs.errors import InputError
-from gcs.flight_prep import approach, trim_ground
+from gcs.flight_prep import approach, arm_and_take_off, trim_ground, wait_until
 
 DESCRIPTION = __doc__.split("\n\n")[0].split(": ", 1)[1]
 
@@ -100,24 +100,12 @@ def analyse_tlog(path, windows: dict) -> dict:
     return out
 
 
-def _wait_until(clock, cond, timeout_s: float, step_s: float = 0.05, settle=None) -> bool:
-    """Runs the (simulated or wall) clock until cond() holds or timeout_s of it passed."""
-    t_end = clock.now_us() + int(timeout_s * 1e6)
-    while clock.now_us() < t_end:
-        if cond():
-            return True
-        clock.wait(step_s)
-        if settle:
-            settle()
-    return cond()
-
-
 def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: bool = True,
         loss: float = 0.0, log: str | None = None, key_file: str | None = None,
         params: str = "crazyflie2", seed: int = 1, cut_link_at_s: float | None = None,
         cut_vehicle: int = 1, rotor_tau: float | None = None, overrides: dict | None = None) -> dict:
     from gcs.fleet import Fleet
-    from gcs.link import dialect, signing
+    from gcs.link import signing
     from gcs.logs.tlog import TlogWriter
     from gcs.link.upload import pieces_from_trajectory
     from gcs.sitl import SENSORS, Simulation
@@ -149,7 +137,6 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         tlog = TlogWriter(log, _reserved=os.path.exists(log) and os.path.getsize(log) == 0)
     except FileExistsError:
         raise InputError(f"--log: {log} exists; a flight log is never overwritten") from None
-    d = dialect.load()
     ids = list(range(1, vehicles + 1))
     result = {"params": params, "sensors": sensors, "lockstep": lockstep, "loss": loss,
               "vehicles": {}, "log": None if tmp else str(log)}
@@ -190,15 +177,7 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
             uploads[vid] = r
         flight_traj = approach(traj, home0 + [0, 0, height])
         duration = flight_traj.duration
-        for vid in ids:
-            if vs[vid].arm() != d.MAV_RESULT_ACCEPTED:
-                raise RuntimeError(f"vehicle {vid}: arming refused")
-        for vid in ids:
-            if vs[vid].takeoff(height) != d.MAV_RESULT_ACCEPTED:
-                raise RuntimeError(f"vehicle {vid}: takeoff refused")
-        takeoff_s = height / 0.5 + 2.0
-        if not _wait_until(clock, lambda: all(vs[v].mode == "hover" for v in ids), takeoff_s + 10, settle=settle):
-            raise RuntimeError(f"vehicles did not reach hover: {[vs[v].mode for v in ids]}")
+        arm_and_take_off(vs, {vid: height for vid in ids}, clock, settle=settle)
         clock.wait(0.5)
         sync = fleet.sync_start(ids, clock, lead_s=0.5, upload_ids={v: uploads[v].upload_id for v in ids})
         starts = sync["starts"]
@@ -220,7 +199,7 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
             ids_landing = ids
         for vid in ids_landing:
             vs[vid].land()
-        _wait_until(clock, lambda: all(vs[v].mode == "idle" and vs[v].custom.get("landed") for v in ids_landing),
+        wait_until(clock, lambda: all(vs[v].mode == "idle" and vs[v].custom.get("landed") for v in ids_landing),
                     20.0, settle=settle)
         clock.wait(0.2)
         settle()

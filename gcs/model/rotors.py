@@ -57,16 +57,17 @@ def rotor_speeds_squared(wrench: np.ndarray, params, configuration=None) -> np.n
 def rotor_speeds(wrench: np.ndarray, params, configuration=None) -> tuple[np.ndarray, np.ndarray]:
     """(Omega, reachable): rotor speeds for a wrench after S_Omega, and whether every
     rotor's unsaturated speed was inside [omega_min, omega_max]."""
-    p = get_params(params)
-    sq = rotor_speeds_squared(wrench, p, configuration)
-    reachable = np.all((sq >= p.omega_min**2 - 1e-9) & (sq <= p.omega_max**2 * (1 + 1e-12)), axis=-1)
-    return saturate_rotor_speeds(np.sqrt(np.clip(sq, 0.0, None)), p), reachable
+    sq, reachable = saturate_squares(rotor_speeds_squared(wrench, params, configuration), params)
+    return np.sqrt(sq), reachable
 
 
-def saturate_rotor_speeds(omega: np.ndarray, params) -> np.ndarray:
-    """S_Omega: each rotor speed clipped to [omega_min, omega_max] (5.3 text)."""
+def saturate_squares(sq: np.ndarray, params, axis: int = -1) -> tuple[np.ndarray, np.ndarray]:
+    """S_Omega applied to squared rotor speeds (the rotors lie along `axis`): (the
+    squares clipped to [omega_min^2, omega_max^2], whether every rotor was inside)."""
     p = get_params(params)
-    return np.clip(omega, p.omega_min, p.omega_max)
+    lo, hi = p.omega_min**2, p.omega_max**2
+    reachable = np.all((sq >= lo - 1e-9) & (sq <= hi * (1 + 1e-12)), axis=axis)
+    return np.clip(sq, lo, hi), reachable
 
 
 def rotor_thrust_to_duty(f: np.ndarray, params) -> np.ndarray:

@@ -54,13 +54,12 @@ class GcsApp:
                 self.fleet_panel.on_log_closed = self._log_written
 
     def _log_written(self, path) -> None:
-        self.replay_panel.refresh_file_list()
-        self.replay_panel.file.value = Path(path).name
+        self.replay_panel.files.refresh()
+        self.replay_panel.files.name = Path(path).name
 
     def _mission_changed(self) -> None:
         if self.plan_panel is not None:
             self.plan_panel.invalidate()
-        self.mission.order = {}
         self.mission.view.order = []
 
     def _planned(self, order: list[str]) -> None:

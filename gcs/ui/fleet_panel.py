@@ -19,7 +19,6 @@ from gcs.ui.vehicle_view import VehicleView
 TELEMETRY_HZ = 40.0  # scene updates per vehicle and second
 STATUS_HZ = 4.0  # text and plot updates
 PLOT_WINDOW_S = 30.0
-HOVER_TIMEOUT_S = 20.0
 ACTIONS = ("Upload", "Start", "Land", "Stop")
 
 
@@ -69,7 +68,7 @@ class FleetPanel:
         self._battery_subs = {}
         self._flight_log = None
         self.on_log_closed = None  # called with the path of each finished flight log
-        self._seen_events = 0
+        self._seen_events = 0.0  # time of the last fleet event shown
         gui = server.gui
         self.summary = gui.add_markdown("Looking for vehicles...")
         self.all_buttons = gui.add_button_group("All vehicles", options=ACTIONS,
@@ -139,11 +138,13 @@ class FleetPanel:
             time.sleep(max(0.0, period - (time.monotonic() - t0)))
 
     def _status(self) -> None:
-        events = list(self.fleet.events)
-        for _, vid, what in events[self._seen_events:]:
+        # the fleet's events are a bounded deque: follow them by time, not by index
+        for t, vid, what in list(self.fleet.events):
+            if t <= self._seen_events:
+                continue
+            self._seen_events = t
             if what == "lost":
                 notify(self.server, f"Vehicle {vid}: link lost", "No frames from the vehicle: it hovers, then lands on its own.")
-        self._seen_events = len(events)
         now = time.monotonic() - self._plot_t0
         columns = [now]
         for vid, row in sorted(self.rows.items()):
@@ -245,10 +246,9 @@ class FleetPanel:
                    color="green", client=client, auto_close=4.0)
 
     def _start(self, ids, client) -> None:
-        from gcs.link import dialect
+        from gcs.flight_prep import arm_and_take_off
         from gcs.logs.tlog import open_new_log
 
-        d = dialect.load()
         missing = [v for v in ids if self.rows[v].uploaded is None]
         if missing:
             raise InputError(f"vehicle {', '.join(map(str, missing))}: no trajectory uploaded (press Upload first)")
@@ -258,18 +258,10 @@ class FleetPanel:
         try:
             vs = {vid: self.fleet.vehicle(vid) for vid in ids}
             for vid in ids:
-                if vs[vid].arm() != d.MAV_RESULT_ACCEPTED:
-                    raise RuntimeError(f"vehicle {vid}: arming refused")
-                self.rows[vid].flown = True
                 self.rows[vid].view.clear_trail()
+            arm_and_take_off(vs, {vid: self.rows[vid].uploaded[2] for vid in ids}, self.clock)
             for vid in ids:
-                if vs[vid].takeoff(self.rows[vid].uploaded[2]) != d.MAV_RESULT_ACCEPTED:
-                    raise RuntimeError(f"vehicle {vid}: takeoff refused")
-            deadline = time.monotonic() + HOVER_TIMEOUT_S
-            while not all(vs[v].mode == "hover" for v in ids):
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f"vehicles did not reach hover: {', '.join(f'{v}: {vs[v].mode}' for v in ids)}")
-                time.sleep(0.05)
+                self.rows[vid].flown = True
             time.sleep(0.5)
             sync = self.fleet.sync_start(ids, self.clock, lead_s=0.5, upload_ids={v: self.rows[v].uploaded[0] for v in ids})
             duration = max(self.rows[v].uploaded[1].duration for v in ids)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs.errors import InputError
+from gcs.ui.file_picker import FilePicker
 from gcs.ui.mission_state import MissionState
 from gcs.ui.mission_view import MissionView, ray_plane_point
 from gcs.ui.notify import notify
@@ -26,7 +27,6 @@ class MissionPanel:
         self.on_change = on_change
         self.selected_job: str | None = None
         self.selected_box: str | None = None
-        self.order: dict[str, int] = {}
         self.view = MissionView(server, self.select_job, self.select_box)
         self._gizmo = None
         self._syncing = False
@@ -40,7 +40,7 @@ class MissionPanel:
         while True:
             time.sleep(3.0)
             try:
-                self.refresh_file_list()
+                self.files.refresh()
             except Exception:
                 pass
 
@@ -49,11 +49,10 @@ class MissionPanel:
         gui = self.server.gui
         self.title = gui.add_markdown("")
         with gui.add_folder("Files"):
-            self.file_name = gui.add_text("File", initial_value=self.state.source if self.state.source.endswith(".json") else "mission.json",
-                                          hint=f"a file name in {self.missions_dir}: Save writes it, Load reads it")
-            names = self._mission_files()
-            self.load_choice = gui.add_dropdown("Missions", options=names or ["(none)"], initial_value=(names or ["(none)"])[0])
-            self.load_choice.on_update(lambda _: self._pick_file())
+            source = self.state.source
+            self.files = FilePicker(gui, self.missions_dir, "*.json", "File", "Missions",
+                                    f"a file name in {self.missions_dir}: Save writes it, Load reads it",
+                                    initial=source if source.endswith(".json") else "mission.json")
             self.save_button = gui.add_button("Save")
             self.save_button.on_click(lambda e: self._save(e.client))
             self.load_button = gui.add_button("Load")
@@ -81,19 +80,6 @@ class MissionPanel:
         self.table = gui.add_html("")
 
     # ---- helpers ----
-    def _mission_files(self) -> list[str]:
-        return sorted(p.name for p in self.missions_dir.glob("*.json")) if self.missions_dir.is_dir() else []
-
-    def refresh_file_list(self) -> None:
-        """Offer the files now in the missions folder (called after Save and now and then)."""
-        names = self._mission_files() or ["(none)"]
-        if tuple(names) != tuple(self.load_choice.options):
-            self.load_choice.options = names
-
-    def _pick_file(self) -> None:
-        if self.load_choice.value != "(none)":
-            self.file_name.value = self.load_choice.value
-
     def _try(self, client, title, fn):
         try:
             fn()
@@ -102,8 +88,12 @@ class MissionPanel:
             notify(self.server, title, str(exc), client=client)
             return False
 
+    @property
+    def order(self) -> dict[str, int]:
+        """Job id -> place in the planned order (empty until planned); the view holds it."""
+        return {job_id: i + 1 for i, job_id in enumerate(self.view.order)}
+
     def set_order(self, order: list[str]) -> None:
-        self.order = {job_id: i + 1 for i, job_id in enumerate(order)}
         self.view.order = list(order)
         self._refresh(clear_order=False)
 
@@ -130,15 +120,15 @@ class MissionPanel:
                   lambda: self.select_job(self.state.add_job(p, int(self.new_priority.value), float(self.new_dwell.value))))
 
     def _save(self, client) -> None:
-        name = Path(self.file_name.value).name
+        name = self.files.name
         if not name.endswith(".json"):
             name += ".json"
         if self._try(client, "Mission not saved", lambda: self.state.save(self.missions_dir / name)):
             notify(self.server, "Saved", f"{name} in {self.missions_dir}", color="green", client=client)
-            self.refresh_file_list()
+            self.files.refresh()
 
     def _load(self, client) -> None:
-        path = self.missions_dir / Path(self.file_name.value).name
+        path = self.files.path
         if self._try(client, "Mission did not load", lambda: self.state.load(path)):
             self.select_job(None)
 

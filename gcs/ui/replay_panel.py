@@ -13,6 +13,8 @@ import numpy as np
 
 from gcs.errors import InputError
 from gcs.ui.colors import AXIS_COLORS
+from gcs.ui.file_picker import FilePicker
+from gcs.ui.fleet_panel import state_in_words
 from gcs.ui.notify import notify
 from gcs.ui.replay_data import load_replay, sample, tracking_error
 from gcs.ui.vehicle_view import VehicleView
@@ -31,13 +33,10 @@ class ReplayPanel:
         self._playing = False
         self._lock = threading.Lock()
         gui = server.gui
-        names = self._log_files()
-        self.file = gui.add_text("Log file", initial_value=names[-1] if names else "",
-                                 hint=f"a .tlog in {self.logs_dir} (every flight is recorded there)")
-        self.choice = gui.add_dropdown("Logs", options=names or ["(none yet)"], initial_value=(names or ["(none yet)"])[-1])
-        self.choice.on_update(lambda _: self._pick())
+        self.files = FilePicker(gui, self.logs_dir, "*.tlog", "Log file", "Logs",
+                                f"a .tlog in {self.logs_dir} (every flight is recorded there)", pick_newest=True)
         self.open_button = gui.add_button("Open")
-        self.open_button.on_click(lambda e: self.open(self.logs_dir / Path(self.file.value).name, e.client))
+        self.open_button.on_click(lambda e: self.open(self.files.path, e.client))
         self.info = gui.add_markdown("Open a flight log to replay it.")
         self.slider = gui.add_slider("Replay time [s]", min=0.0, max=1.0, step=0.05, initial_value=0.0, disabled=True)
         self.slider.on_update(lambda _: self.show(self.slider.value))
@@ -47,18 +46,6 @@ class ReplayPanel:
         self.state = gui.add_markdown("")
         self.plot_folder = gui.add_folder("Position error (log)")
         self.plot = None
-
-    def _log_files(self) -> list[str]:
-        return sorted(p.name for p in self.logs_dir.glob("*.tlog")) if self.logs_dir.is_dir() else []
-
-    def _pick(self) -> None:
-        if self.choice.value != "(none yet)":
-            self.file.value = self.choice.value
-
-    def refresh_file_list(self) -> None:
-        names = self._log_files() or ["(none yet)"]
-        if tuple(names) != tuple(self.choice.options):
-            self.choice.options = names
 
     # ---- opening ----
     def open(self, path: Path, client=None) -> None:
@@ -101,17 +88,13 @@ class ReplayPanel:
             for vid, v in self.vehicles.items():
                 est, tru = sample(v.est, t), sample(v.tru, t)
                 main = est or tru
-                words.append(f"vehicle {vid}: **{self._words(v.mode_at(t))}**")
+                words.append(f"vehicle {vid}: **{state_in_words(v.mode_at(t), {}, False)}**")
                 if main is None:
                     continue
                 pos, q, var = main
                 cov = np.diag(var) if est is not None and var is not None and np.all(np.isfinite(var)) else None
                 self.views[vid].update(pos, q, cov, None if tru is None else tru[0], None if tru is None else tru[1])
         self.state.content = f"t = {t:.2f} s · " + " · ".join(words)
-
-    @staticmethod
-    def _words(mode: str) -> str:
-        return "flying" if mode in ("hover", "follow") else mode
 
     # ---- playback ----
     def _play(self) -> None:

@@ -66,7 +66,7 @@ if(FC_HAVE_SANITIZERS)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/../..)
   endforeach()
   # The whole SITL with the sanitizers, for the Python tests that feed it out-of-range
-  # command parameters over MAVLink (tests/test_sitl_commands.py): UB aborts it.
+  # command parameters over MAVLink (tests/sitl/test_commands.py): UB aborts it.
   get_target_property(SITL_LIB_SOURCES sitl_lib SOURCES)
   add_executable(sitl_asan sitl_main.c ${SITL_LIB_SOURCES} ${FC_CORE_SOURCES})
   add_dependencies(sitl_asan gcs_mavlink fc_shared)

@@ -159,7 +159,7 @@ const char *fc_controller_name(fc_controller_kind kind) {
 }
 
 /* Thesis erratum (5.3): Kw per deg/s in "thesis-5.3"; the values and the reasoning are
- * in firmware/shared/facts.toml ([[params.gain_sets]]), tests/test_margins.py. */
+ * in firmware/shared/facts.toml ([[params.gain_sets]]), tests/model/test_margins.py. */
 static const fc_gain_set gain_sets[] = FC_SHARED_GAIN_SETS;
 
 int fc_params_apply_gains(fc_params *p, const char *name) {

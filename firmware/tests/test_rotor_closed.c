@@ -2,7 +2,7 @@
  * the PID of Table 4.1 and the MIT-rule MRAC of Table 4.2 driving the DC rotor of
  * sim.h (2.41)-(2.47) from measured speeds, the RLS / ct-RLS of (4.12)-(4.13) on the
  * ARX model of H_{U->I}, the Thesis erratum of the printed update, and (with
- * FC_ROTOR_TWIN=file, written by tests/test_rotor_twins.py) the C against the Python
+ * FC_ROTOR_TWIN=file, written by tests/model/test_rotor_twins.py) the C against the Python
  * twins gcs.model.rotor_control / gcs.model.rls on the same inputs. */
 #include <stdlib.h>
 #include <string.h>

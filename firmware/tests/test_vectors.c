@@ -114,7 +114,7 @@ static void test_trajectory(void) {
     }
     /* The shared pieces are random polynomials that test evaluation, not flyable
      * trajectories (|a| reaches 26 m/s^2): open the acceptance limits for them
-     * (acceptance has its own tests in test_traj.c and tests/test_acceptance.py). */
+     * (acceptance has its own tests in test_traj.c and tests/link/test_acceptance.py). */
     fc_traj_limits wide;
     fc_traj_limits_default(&wide);
     wide.volume_min = fc_vec3_make(-1e6f, -1e6f, -1e6f);

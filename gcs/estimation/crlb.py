@@ -12,7 +12,7 @@ G_i = (u_i - u_1)^T. Any other choice of N - 1 independent pairs gives the same 
 information in the differences does not depend on how they are formed); the SITL's
 consecutive pairs (i, i + 1) are that too. Thesis erratum: the thesis derives the bound
 for TOA only and applies "the same" to TDOA in words; the form above is the bound for
-its measurement equation (6.40) with Theta_i = Theta_j. tests/test_crlb.py checks it
+its measurement equation (6.40) with Theta_i = Theta_j. tests/estimation/test_crlb.py checks it
 against the Fisher information of the N TOA ranges with one unknown common offset.
 
 Where J is singular (on a plane of coplanar anchors, fewer than 3 or 4 anchors) the

@@ -15,7 +15,7 @@ camera, they differ by 0.6 degrees at a tenth of the image from the centre and 1
 degrees at a quarter (6 cm at 3 m), and two rotations in turn also bend the rays off
 the image's diagonals. `ray` is the pinhole ray; `thesis_ray` is (6.25)-(6.27) (axes
 paired and signed as the pinhole's: the thesis fixes no pixel axes), kept to show the
-difference (tests/test_mocap.py).
+difference (tests/mocap/test_mocap.py).
 """
 
 from __future__ import annotations

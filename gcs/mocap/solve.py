@@ -8,7 +8,7 @@ to all of them in least squares, (6.29)-(6.34), (C.33)-(C.42):
 
 Thesis erratum: (6.31)/(C.39) and the b of (6.33)/(C.41) drop the sum over i: the
 gradient is -2 sum_i P_i (c_i - p) and b = sum_i P_i c_i (with one P_i c_i the solution
-is not the least-squares point; tests/test_mocap.py checks both forms against a
+is not the least-squares point; tests/mocap/test_mocap.py checks both forms against a
 numerical minimiser of J). (6.32)/(C.40)'s Hessian 2 sum_i P_i is only semidefinite:
 each P_i is singular along its own n_i, so A is invertible only when the lines are not
 all parallel; A being square and symmetric, the pseudo-inverse of (6.34) is A^-1 when it

@@ -1,6 +1,6 @@
 """Brushed DC rotor model with the direction-dependent inertia J+/J-, (2.41)-(2.47),
 Table A.2, driven by the PWM duty through the battery voltage. The twin of the SITL's
-rotor model (firmware/sitl/sitl_physics.c); tests/test_sitl_physics.py checks the two
+rotor model (firmware/sitl/sitl_physics.c); tests/sitl/test_physics.py checks the two
 agree on shared vectors.
 
 State per rotor x = [Omega, i] (the rotor angle mu of (2.45) is not needed), input the

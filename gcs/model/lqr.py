@@ -116,7 +116,7 @@ def _c_float(v: float) -> str:
 
 def c_initialisers(params="crazyflie2", h: float = FIRMWARE_H, cost: str = DEFAULT_COSTS) -> str:
     """The default gains as C initialisers for fc_params.c (regenerate with
-    `python -m gcs.model.lqr`); tests/test_lqr.py checks the firmware's against these."""
+    `python -m gcs.model.lqr`); tests/model/test_lqr.py checks the firmware's against these."""
     g = gains(params, h, cost)
     out = []
     for k in ("lqr", "lqri"):

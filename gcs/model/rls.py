@@ -5,12 +5,12 @@
     I_k = phi_k^T theta + e_k,  phi_k = [-I_{k-1}, -I_{k-2}, U_{k-1}, U_{k-2}]  (4.9)-(4.10)
     theta = [a1, a0, b1, b0]                                                (4.11)
 
-The twin of firmware/src/fc_rls.c (tests/test_rotor_twins.py runs both on the same data).
+The twin of firmware/src/fc_rls.c (tests/model/test_rotor_twins.py runs both on the same data).
 
 Thesis erratum ((4.12), (4.13)): the parameter update is printed
 theta_k = theta_{k-1} + eps_k P_k theta_{k-1} (and + eps_k K_k theta_{k-1}); the gain
 multiplies the regressor, theta_k = theta_{k-1} + P_k phi_k eps_k (= K_k eps_k) (with the
-printed form theta = 0 stays 0 for ever: tests/test_rotor_twins.py). And the covariance update
+printed form theta = 0 stays 0 for ever: tests/model/test_rotor_twins.py). And the covariance update
 divides by 1 + phi^T P phi: with forgetting it is lambda + phi^T P phi (Ljung; the two
 agree only at lambda = 1, and the printed one does not give P_k phi_k = K_k); we use
 lambda in both algorithms.

@@ -2,7 +2,7 @@
 with the parameters of Table 4.1 and the MRAC with the MIT rule (4.4), (B.4)-(B.11)
 with the parameters of Table 4.2, per rotor, on the DC rotor of (2.41)-(2.47) with
 Table A.2. The twins of the rotor PID (firmware/src/fc_pid.c through fc_rotor_ctrl.c) and
-fc_mrac.c (tests/test_rotor_twins.py runs both on the same inputs).
+fc_mrac.c (tests/model/test_rotor_twins.py runs both on the same inputs).
 
 Units: the controllers map rotor speeds (rad/s) to the motor voltage U (V), the input of
 (2.42); the flight core turns U into a duty cycle through the Table A.1/A.2 correction

@@ -9,7 +9,7 @@ cascaded first-order lags (states x_1..x_n, y = x_n, y^(r) = C_r x), discretised
 Tustin's approximation at step h (3.39)-(3.40). The filter starts at rest on the first
 point (the thesis's x(0) = x'(0) = ... = 0 in deviation from it).
 Defaults n = 5, a = 7.5, h = 0.02 s (thesis); (3.41) claims |acceleration| < 10 m/s^2
-for reference changes within the unit cube, tested in tests/test_segments.py.
+for reference changes within the unit cube, tested in tests/planning/test_segments.py.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from gcs.link import acceptance as acc
 from gcs.link.upload import BEZIER3, HOLD, POLY7, SINUSOID, Piece, pieces_from_trajectory
 from gcs.examples import circle_trajectory
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def fc_accept_binary() -> Path:

@@ -14,7 +14,7 @@ from gcs.trajectory import Trajectory, read_csv, to_csv_text, write_csv
 
 mem = pytest.importorskip("cflib.crazyflie.mem.trajectory_memory")
 
-FIG8 = Path(__file__).parent.parent / "missions" / "figure8.csv"
+FIG8 = Path(__file__).resolve().parents[2] / "missions" / "figure8.csv"
 
 
 def gcs(*args):

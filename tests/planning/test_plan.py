@@ -14,7 +14,7 @@ from gcs.flatness import preview
 from gcs.planning.plan import box_distance, plan_mission
 from gcs.trajectory import read_csv
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ from gcs.planning import routes as rt
 from gcs.planning.order import inflated_obstacles
 from gcs.planning.plan import plan_mission
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
 MISSIONS = {
     "missions/warehouse.json": ROOT / "missions" / "warehouse.json",

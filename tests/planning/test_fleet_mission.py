@@ -16,7 +16,7 @@ from gcs import mission as mission_io
 from gcs.errors import InputError
 from gcs.trajectory import read_csv
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FLEET3 = REPO / "missions" / "fleet3.json"
 pytestmark = pytest.mark.timeout(300)
 

@@ -13,7 +13,7 @@ import pytest
 
 from gcs import vectors
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _blocks(path: Path) -> dict:

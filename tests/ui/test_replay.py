@@ -6,7 +6,7 @@ import pytest
 from gcs.errors import InputError
 from gcs.logs import tlog
 from gcs.ui.replay_data import load_replay, sample, tracking_error
-from test_mcap import make_log, truth
+from tests.logs.test_mcap import make_log, truth
 
 
 def test_replay_reads_poses_setpoints_and_modes(tmp_path):

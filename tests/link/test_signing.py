@@ -16,7 +16,7 @@ from gcs.link import dialect, signing
 from gcs.link.upload import POLY7, Piece, UploadError
 from gcs.sitl import Simulation
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.timeout(60)
 
 

@@ -21,8 +21,8 @@ from gcs.errors import InputError
 from gcs.geodesy import Origin
 from gcs.interop import qgc
 
-DATA = Path(__file__).parent / "data" / "qgc"
-MISSIONS = Path(__file__).parent.parent / "missions"
+DATA = Path(__file__).resolve().parents[1] / "data" / "qgc"
+MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
 # WGS-84, written out again here so the expectation does not reuse gcs.geodesy.
 A, F = 6378137.0, 1 / 298.257223563

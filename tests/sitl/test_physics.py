@@ -16,7 +16,7 @@ from gcs.model.rigid_body import quaternion_dynamics
 from gcs.model import dc_motor
 from gcs.model.rotors import wrench_from_rotor_speeds
 
-CHECK = Path(__file__).resolve().parents[1] / "build" / "firmware" / "sitl" / "sitl_physics_check"
+CHECK = Path(__file__).resolve().parents[2] / "build" / "firmware" / "sitl" / "sitl_physics_check"
 if os.environ.get("GCS_SITL_BINARY"):  # a helper's build: the checker beside its SITL
     CHECK = Path(os.environ["GCS_SITL_BINARY"]).with_name("sitl_physics_check")
 pytestmark = pytest.mark.skipif(not CHECK.exists(), reason="firmware not built (make firmware)")

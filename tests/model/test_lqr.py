@@ -46,7 +46,7 @@ def test_firmware_default_gains_are_the_scipy_gains():
     (printed by `python -m gcs.model.lqr`); test_lqr.c checks the C recursion reaches them."""
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "firmware" / "src" / "fc_params.c").read_text()
+    text = (Path(__file__).resolve().parents[2] / "firmware" / "src" / "fc_params.c").read_text()
     assert lqr.c_initialisers() in text
     Q, QI, R = lqr.costs("dc-rotors")
     for name, diag in (("lqr_q", Q), ("lqri_q", QI), ("lqr_r", R)):

@@ -16,7 +16,7 @@ from gcs.fleet import Fleet
 from gcs.link import dialect
 from gcs.sitl import Simulation
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ASAN = REPO / "build" / "firmware" / "sitl" / "sitl_asan"
 pytestmark = [pytest.mark.timeout(120),
               pytest.mark.skipif(not ASAN.exists(), reason="sitl_asan not built (compiler without sanitizers)")]

@@ -28,7 +28,7 @@ from cflib.crazyflie.syncLogger import SyncLogger  # noqa: E402
 from gcs.sitl import SitlProcess  # noqa: E402
 from gcs.trajectory import Trajectory, read_csv  # noqa: E402
 
-FIG8 = Path(__file__).parent.parent / "missions" / "figure8.csv"
+FIG8 = Path(__file__).resolve().parents[2] / "missions" / "figure8.csv"
 MODE = {"idle": 0, "armed": 1, "takeoff": 2, "hover": 3, "follow": 4, "landing": 5, "emergency": 6}
 TIMEOUT = 60.0  # s of wall clock for any one wait (a busy machine is slow, not wrong)
 

@@ -15,7 +15,7 @@ import pytest
 from gcs.model.rls import TABLE_4_4, Rls, current_model, nominal_theta, regressor
 from gcs.model.rotor_control import MracParams, RotorMrac, RotorPid, RotorPidGains, simulate, voltage_max
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _build_dir() -> Path:

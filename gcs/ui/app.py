@@ -63,6 +63,7 @@ class GcsApp:
         if self.plan_panel is not None:
             self.plan_panel.invalidate()
         self.mission.view.order = []
+        self.mission.view.job_colors, self.mission.view.job_labels = {}, {}
 
-    def _planned(self, order: list[str]) -> None:
-        self.mission.set_order(order)
+    def _planned(self, order: list[str], job_colors=None, job_labels=None) -> None:
+        self.mission.set_order(order, job_colors, job_labels)

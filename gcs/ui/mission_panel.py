@@ -106,8 +106,11 @@ class MissionPanel:
         """Job id -> place in the planned order (empty until planned); the view holds it."""
         return {job_id: i + 1 for i, job_id in enumerate(self.view.order)}
 
-    def set_order(self, order: list[str]) -> None:
+    def set_order(self, order: list[str], job_colors=None, job_labels=None) -> None:
+        """The planned order; a fleet plan also colours and labels each job by its vehicle."""
         self.view.order = list(order)
+        self.view.job_colors = dict(job_colors or {})
+        self.view.job_labels = dict(job_labels or {})
         self._refresh(clear_order=False)
 
     # ---- events ----

@@ -1,6 +1,7 @@
 """Draws the mission in the 3D scene: room, floor grid, axes, start/home, obstacles
 (with their inflated safety margin), jobs as spheres coloured by priority with their
-ids and, after planning, their order. Redrawn on every change of the mission."""
+ids and, after planning, their order (after a fleet plan: coloured by the vehicle that
+flies them, labelled with it). Redrawn on every change of the mission."""
 
 from __future__ import annotations
 
@@ -23,6 +24,10 @@ class MissionView:
         self.on_select_box = on_select_box
         self._drawn: set[str] = set()
         self.order: list[str] = []
+        # a fleet plan: job id -> the colour of the vehicle that flies it, and its label
+        # ("J03 cf1 #2"); empty: colour by priority, label by the single plan's order
+        self.job_colors: dict[str, tuple] = {}
+        self.job_labels: dict[str, str] = {}
         self.margin = 0.05
 
     def _add(self, handle):
@@ -62,9 +67,10 @@ class MissionView:
         rank = {job_id: i + 1 for i, job_id in enumerate(self.order)}
         for j in doc["jobs"]:
             pos = tuple(float(v) for v in j["position"])
-            h = self._add(scene.add_icosphere(f"/mission/jobs/{j['id']}", radius=JOB_RADIUS, color=priority_color(j.get("priority", 1)), position=pos))
+            color = self.job_colors.get(j["id"]) or priority_color(j.get("priority", 1))
+            h = self._add(scene.add_icosphere(f"/mission/jobs/{j['id']}", radius=JOB_RADIUS, color=color, position=pos))
             h.on_click(lambda _e, job_id=j["id"]: self.on_select_job(job_id))
-            text = j["id"] if j["id"] not in rank else f"{j['id']} #{rank[j['id']]}"
+            text = self.job_labels.get(j["id"]) or (j["id"] if j["id"] not in rank else f"{j['id']} #{rank[j['id']]}")
             self._add(scene.add_label(f"/mission/jobs/{j['id']}/label", text, position=(0, 0, JOB_RADIUS + 0.05)))
             # a thin stem to the floor shows the height
             self._add(scene.add_line_segments(f"/mission/jobs/{j['id']}/stem", np.array([[[0, 0, 0], [0, 0, lo[2] - pos[2]]]]),

@@ -2,7 +2,11 @@
 minimum-snap trajectory in a worker thread (the page stays live, a progress bar
 moves), then draws the route and the trajectory (coloured by speed, infeasible parts
 red), a summary (length, Duration, pieces, time per stage, feasibility) and the
-flatness preview with its time slider and ghost vehicle."""
+flatness preview with its time slider and ghost vehicle. A mission with a `fleet` is
+planned as a fleet (gcs.planning.fleet_plan: allocation, one trajectory per vehicle,
+deconfliction) and drawn by gcs.ui.fleet_plan_view: a route and a ghost per vehicle in
+its colour, the conflicts, one time slider for every ghost; the flatness preview shows
+the first vehicle's trajectory."""
 
 from __future__ import annotations
 
@@ -20,15 +24,19 @@ from gcs.ui.trajectory_preview import TrajectoryPreview
 
 
 class PlanPanel:
-    def __init__(self, server, state, params, trajectories: dict[str, Path] | None = None, on_planned=None, planner=None):
-        from gcs.ui.planner import plan_mission
+    def __init__(self, server, state, params, trajectories: dict[str, Path] | None = None, on_planned=None, planner=None,
+                 fleet_planner=None):
+        from gcs.ui.fleet_plan_view import FleetPlanView
+        from gcs.ui.planner import plan_fleet_mission, plan_mission
 
         self.server = server
         self.state = state
         self.params = params
         self.on_planned = on_planned
         self.planner = planner or plan_mission
+        self.fleet_planner = fleet_planner or plan_fleet_mission
         self.outcome: PlanOutcome | None = None
+        self.fleet_outcome = None  # FleetOutcome of the last fleet plan
         self.trajectory: Trajectory | None = None  # what Upload sends: the plan, or a loaded file
         self.trajectory_name = ""
         self._generation = 0
@@ -38,6 +46,7 @@ class PlanPanel:
         self.plan_button.on_click(lambda e: self.start(e.client))
         self.progress = gui.add_progress_bar(0.0, visible=False)
         self.stage = gui.add_markdown("Press **Plan** to order the jobs and fit a trajectory.")
+        self.fleet_view = FleetPlanView(server, params)
         self.preview = TrajectoryPreview(server, params, trajectories)
         self.preview.on_loaded = self._file_loaded
 
@@ -66,8 +75,9 @@ class PlanPanel:
 
     def _work(self, mission, generation, client) -> None:
         t0 = time.perf_counter()
+        fleet = getattr(mission, "fleet", None) is not None
         try:
-            outcome = self.planner(mission, progress=self._progress)
+            outcome = (self.fleet_planner if fleet else self.planner)(mission, progress=self._progress)
         except InputError as exc:
             self._finish()
             self.stage.content = f"**Plan failed:** {exc}"
@@ -82,6 +92,9 @@ class PlanPanel:
         if generation != self._generation:
             self._finish()
             return  # the mission changed meanwhile: this plan is stale
+        if fleet:
+            self._show_fleet(outcome, wall, client)
+            return
         self.outcome = outcome
         self.trajectory, self.trajectory_name = outcome.trajectory, "plan"
         self._draw_route(outcome.route)
@@ -97,6 +110,28 @@ class PlanPanel:
         self._finish()
         if self.on_planned is not None:
             self.on_planned(outcome.order)
+
+    def _show_fleet(self, outcome, wall: float, client) -> None:
+        """A fleet plan: routes, jobs by vehicle, conflicts, ghosts; nothing for the Fleet
+        tab to upload (its vehicles fly one trajectory shifted: `gcs fly MISSION` flies
+        fleet plans)."""
+        from gcs.ui.fleet_plan_view import vehicle_color
+
+        self.fleet_outcome = outcome
+        self.fleet_view.show(outcome)
+        first = outcome.vehicles[0]
+        self.preview.load(first.trajectory, f"fleet plan, {first.id}")
+        self.trajectory, self.trajectory_name = None, "fleet plan"
+        stages = ", ".join(f"{k} {v:.0f} ms" for k, v in outcome.timing_ms.items())
+        self.stage.content = f"{outcome.summary} Stages: {stages} (total {wall:.0f} ms)."
+        if not outcome.accepted:
+            notify(self.server, "Fleet plan refused" if outcome.feasible else "Fleet plan is not feasible",
+                   outcome.summary.replace("**", ""), client=client)
+        self._finish()
+        colors = {j: vehicle_color(k) for j, k in outcome.job_vehicles().items()}
+        labels = {j: f"{j} {v.id} #{n + 1}" for v in outcome.vehicles for n, j in enumerate(v.jobs)}
+        if self.on_planned is not None:
+            self.on_planned(outcome.order, colors, labels)
 
     def _finish(self) -> None:
         self._busy = False
@@ -115,6 +150,11 @@ class PlanPanel:
     def invalidate(self) -> None:
         """The mission changed: the plan no longer matches it."""
         self._generation += 1
+        if self.fleet_outcome is not None:
+            self.fleet_outcome = None
+            self.fleet_view.clear()
+            self.preview.clear()
+            self.stage.content = "The mission changed: press **Plan** again."
         if self.outcome is None:
             return
         self.outcome = None

@@ -1,8 +1,11 @@
 """The Fleet tab: every vehicle the fleet sees, its state in words, battery, link
 rate, loss and latency, and the actions Upload (with progress), Start (all selected
 vehicles start in sync), Land and Stop (emergency, no confirmation), per vehicle and
-for all; a live plot of each vehicle's position error (estimate to setpoint); the
-vehicles drawn in the scene. Each flight is recorded as a new .tlog in the logs folder."""
+for all; a live plot of each vehicle's position error (estimate to setpoint; its axis
+scaled to the data); the vehicles drawn in the scene from every telemetry frame
+(gcs.ui.telemetry_feed). A vehicle that lands for low battery (its STATUSTEXT of
+severity WARNING or worse starting "low battery") says so in its row and in a
+notification. Each flight is recorded as a new .tlog in the logs folder."""
 
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import numpy as np
 
 from gcs.errors import InputError
 from gcs.ui.notify import notify
+from gcs.ui.telemetry_feed import TelemetryFeed
 from gcs.ui.vehicle_view import VehicleView
 
 _log = logging.getLogger(__name__)
@@ -23,6 +27,33 @@ TELEMETRY_HZ = 40.0  # scene updates per vehicle and second
 STATUS_HZ = 4.0  # text and plot updates
 PLOT_WINDOW_S = 30.0
 ACTIONS = ("Upload", "Start", "Land", "Stop")
+MAV_SEVERITY_WARNING = 4  # MAVLink MAV_SEVERITY: 0 emergency .. 7 debug
+LOW_BATTERY = "low battery"  # how the SITL's warning starts (it then lands)
+ERROR_AXIS_STEPS = (0.01, 0.02, 0.05)  # x 10^k m: the position-error axis' tops
+
+
+def error_axis_top(errors, current: float | None = None) -> float:
+    """The top of the position-error axis [m]: the smallest 1-2-5 step at least 1.2 x
+    the largest error (5 cm at least); kept while the data stay between 30 % and 100 %
+    of it, so the axis does not jump at every update."""
+    peak = float(np.nanmax(errors)) if np.size(errors) else 0.0
+    peak = peak if np.isfinite(peak) else 0.0
+    if current is not None and 0.3 * current <= max(peak, 0.015) and peak <= current:
+        return current
+    want = max(1.2 * peak, 0.05)
+    k = 0
+    while True:
+        for step in ERROR_AXIS_STEPS:
+            top = round(step * 10**k, 10)
+            if top >= want:
+                return top
+        k += 1
+
+
+def is_low_battery(m) -> bool:
+    """A STATUSTEXT saying the vehicle lands for low battery."""
+    text = m.text if isinstance(m.text, str) else bytes(m.text).decode(errors="replace")
+    return int(m.severity) <= MAV_SEVERITY_WARNING and text.rstrip("\x00").strip().lower().startswith(LOW_BATTERY)
 
 
 def state_in_words(mode: str | None, custom: dict, flown: bool) -> str:
@@ -69,6 +100,7 @@ class VehicleRow:
         self.flown = False
         self.uploaded = None  # (upload id, prepared trajectory, takeoff height)
         self.battery = None  # (volts, percent)
+        self.low_battery = None  # the vehicle's low-battery warning, until the next Start
         self.errors = deque(maxlen=int(PLOT_WINDOW_S * STATUS_HZ))
         gui = panel.server.gui
         with panel.vehicles_folder:
@@ -100,6 +132,9 @@ class FleetPanel:
         self._flight_log = None
         self.on_log_closed = None  # called with the path of each finished flight log
         self._seen_events = 0.0  # time of the last fleet event shown
+        self.feed = TelemetryFeed()  # every ODOMETRY frame into the page's state
+        self.notices: deque = deque(maxlen=200)  # (title, body) of every notification sent, newest last
+        self.error_top = None  # the position-error axis' top [m]
         gui = server.gui
         self.summary = gui.add_markdown("Looking for vehicles...")
         self.all_buttons = gui.add_button_group("All vehicles", options=ACTIONS,
@@ -141,8 +176,9 @@ class FleetPanel:
             if vid not in self.rows:
                 self.rows[vid] = VehicleRow(self, vid, len(self.rows))
                 v = self.fleet.vehicle(vid)
+                self.feed.add(vid, v)
                 self._battery_subs[vid] = v.subscribe({"SYS_STATUS", "ESTIMATOR_STATUS", "NAMED_VALUE_FLOAT",
-                                                       "AUTOPILOT_VERSION"}).__enter__()
+                                                       "AUTOPILOT_VERSION", "STATUSTEXT"}).__enter__()
                 self._rebuild_plot()
 
     def _rebuild_plot(self) -> None:
@@ -154,8 +190,10 @@ class FleetPanel:
         series = ({"label": "t [s]"},) + tuple({"label": f"vehicle {v}", "stroke": AXIS_COLORS[i % 4], "width": 1.5} for i, v in enumerate(ids))
         data = tuple(np.zeros(2) for _ in range(len(ids) + 1))
         with self.plot_folder:
+            self.error_top = error_axis_top([])
             self.plot = self.server.gui.add_uplot(data=data, series=series, title="Position error [m] (estimate to setpoint; 0 on the ground)",
-                                                  scales={"x": {"time": False}}, aspect=2.0)
+                                                  scales={"x": {"time": False}, "y": {"auto": False, "range": (0.0, self.error_top)}},
+                                                  aspect=2.0)
 
     # ---- telemetry ----
     def _telemetry_loop(self) -> None:
@@ -164,14 +202,7 @@ class FleetPanel:
             t0 = time.monotonic()
             try:
                 self._ensure_rows()
-                for vid, row in list(self.rows.items()):
-                    v = self.fleet.vehicle(vid)
-                    est, truth = v.estimate, v.truth
-                    if est is not None:
-                        var = np.asarray(est.get("pos_var", [np.nan] * 3), float)
-                        cov = np.diag(var) if np.all(np.isfinite(var)) else None
-                        row.view.update(est["pos"], est["q"], cov,
-                                        None if truth is None else truth["pos"], None if truth is None else truth["q"])
+                self.feed.draw({vid: row.view for vid, row in list(self.rows.items())})
                 if t0 >= next_status:
                     next_status = t0 + 1.0 / STATUS_HZ
                     self._status()
@@ -186,7 +217,7 @@ class FleetPanel:
                 continue
             self._seen_events = t
             if what == "lost":
-                notify(self.server, f"Vehicle {vid}: link lost", "No frames from the vehicle: it hovers, then lands on its own.")
+                self._notify(f"Vehicle {vid}: link lost", "No frames from the vehicle: it hovers, then lands on its own.")
         now = time.monotonic() - self._plot_t0
         columns = [now]
         for vid, row in sorted(self.rows.items()):
@@ -196,25 +227,9 @@ class FleetPanel:
                 m = sub.get(0)
                 if m is None:
                     break
-                t = m.get_type()
-                if t == "ESTIMATOR_STATUS":
-                    row.est_flags = int(m.flags)
-                elif t == "NAMED_VALUE_FLOAT":
-                    name = m.name.rstrip("\x00") if isinstance(m.name, str) else m.name.decode(errors="replace").rstrip("\x00")
-                    if name in ESTIMATOR_COUNTERS:
-                        row.est_counters[name] = m.value
-                elif t == "AUTOPILOT_VERSION":
-                    row.kind = kind_in_words(m.flight_custom_version)
-                else:
-                    row.battery = (m.voltage_battery / 1000.0, m.battery_remaining)
+                self.take_message(row, m)
             row.estimator.content = estimator_text(row.est_flags, row.est_counters)
-            link = v.link_stats()
-            words = state_in_words(v.mode, v.custom, row.flown) if v.reachable else "link lost"
-            batt = f"{row.battery[0]:.2f} V ({row.battery[1]} %)" if row.battery else "battery ?"
-            lat = f"{link['latency_ms']:.1f} ms" if link["latency_ms"] is not None else "? ms"
-            up = " · trajectory uploaded" if row.uploaded else ""
-            row.status.content = (f"**Vehicle {vid}: {words}** · {row.kind or 'kind ?'} · {batt} · link {link['rate_hz']:.0f} Hz, loss {100 * link['loss']:.1f} %, "
-                                  f"latency {lat}{up}")
+            row.status.content = self.row_text(row, v)
             err = 0.0  # on the ground (uPlot draws no NaN)
             if v.estimate is not None and v.setpoint is not None and v.mode in ("takeoff", "hover", "follow", "landing"):
                 err = float(np.linalg.norm(np.asarray(v.estimate["pos"]) - np.asarray(v.setpoint["pos"])))
@@ -228,7 +243,51 @@ class FleetPanel:
             if length >= 2:
                 t = np.array([e[0] for e in rows[0][1].errors][-length:])
                 data = [t] + [np.array([e[1] for e in r.errors][-length:]) for _, r in rows]
-                self.plot.data = tuple(data)
+                top = error_axis_top(np.concatenate(data[1:]), self.error_top)
+                with self.server.atomic():
+                    if top != self.error_top:  # uPlot's own range of all-zero data is 0..100
+                        self.error_top = top
+                        self.plot.scales = {"x": {"time": False}, "y": {"auto": False, "range": (0.0, top)}}
+                    self.plot.data = tuple(data)
+
+    def take_message(self, row: VehicleRow, m) -> None:
+        """One message of the row's subscription into the row's state."""
+        t = m.get_type()
+        if t == "ESTIMATOR_STATUS":
+            row.est_flags = int(m.flags)
+        elif t == "NAMED_VALUE_FLOAT":
+            name = m.name.rstrip("\x00") if isinstance(m.name, str) else m.name.decode(errors="replace").rstrip("\x00")
+            if name in ESTIMATOR_COUNTERS:
+                row.est_counters[name] = m.value
+        elif t == "AUTOPILOT_VERSION":
+            row.kind = kind_in_words(m.flight_custom_version)
+        elif t == "STATUSTEXT":
+            if is_low_battery(m):
+                row.low_battery = m.text.rstrip("\x00").strip() if isinstance(m.text, str) else LOW_BATTERY
+                batt = f" at {row.battery[0]:.2f} V ({row.battery[1]} %)" if row.battery else ""
+                self._notify(f"Vehicle {row.vid}: low battery", f"The vehicle lands{batt}: {row.low_battery}.",
+                             color="orange", auto_close=None)
+        elif t == "SYS_STATUS":
+            row.battery = (m.voltage_battery / 1000.0, m.battery_remaining)
+
+    def row_text(self, row: VehicleRow, v) -> str:
+        """The row's line: state (and why it lands), kind, battery, link."""
+        link = v.link_stats()
+        words = state_in_words(v.mode, v.custom, row.flown) if v.reachable else "link lost"
+        if row.low_battery:
+            words += " (low battery)"
+        batt = f"{row.battery[0]:.2f} V ({row.battery[1]} %)" if row.battery else "battery ?"
+        if row.low_battery:
+            batt = f"**{batt}: {row.low_battery}**"
+        lat = f"{link['latency_ms']:.1f} ms" if link["latency_ms"] is not None else "? ms"
+        up = " · trajectory uploaded" if row.uploaded else ""
+        return (f"**Vehicle {row.vid}: {words}** · {row.kind or 'kind ?'} · {batt} · link {link['rate_hz']:.0f} Hz, "
+                f"loss {100 * link['loss']:.1f} %, latency {lat}{up}")
+
+    def _notify(self, title: str, body: str, **kw) -> None:
+        """A notification to every tab (or kw client), remembered in self.notices."""
+        self.notices.append((title, body))
+        notify(self.server, title, body, **kw)
 
     # ---- actions ----
     def act(self, action: str, ids: list[int], client=None) -> None:
@@ -313,6 +372,7 @@ class FleetPanel:
             vs = {vid: self.fleet.vehicle(vid) for vid in ids}
             for vid in ids:
                 self.rows[vid].view.clear_trail()
+                self.rows[vid].low_battery = None
             arm_and_take_off(vs, {vid: self.rows[vid].uploaded[2] for vid in ids}, self.clock)
             for vid in ids:
                 self.rows[vid].flown = True
@@ -364,3 +424,4 @@ class FleetPanel:
     def close(self) -> None:
         self._running = False
         self._close_log()
+        self.feed.close()

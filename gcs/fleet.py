@@ -75,31 +75,15 @@ class Subscription:
             return None
 
     def next(self, timeout: float):
-        """The next message within `timeout` s of the fleet's clock, or None. Lock-step:
-        always a barrier first (every answer to what was sent is then here, and the
-        grants sent are the same every run), and when nothing came, `timeout` of
-        simulated time passes (the retry timer of the caller)."""
-        clock = self.vehicle.fleet.clock
-        if not clock.lockstep:
-            return self.get(timeout)
-        clock.barrier([self.vehicle.vehicle_id])
-        m = self.get_nowait()
-        if m is None:
-            clock.wait(timeout)
-            m = self.get_nowait()
-        return m
+        """The next message within `timeout` s of the fleet's clock, or None."""
+        return self.first(_any, timeout)
 
     def first(self, match, timeout: float):
         """The first message that match() accepts within `timeout` s of the fleet's
         clock (others are passed over), or None."""
-        clock = self.vehicle.fleet.clock
-        if clock.lockstep:
-            clock.barrier([self.vehicle.vehicle_id])
-            m = self._drain(match)
-            if m is None:
-                clock.wait(timeout)
-                m = self._drain(match)
-            return m
+        if self.vehicle.fleet.clock.lockstep:
+            got = self._answered(lambda: self._drain(match), timeout)
+            return got[0] if got else None
         deadline = time.monotonic() + timeout
         while True:
             left = deadline - time.monotonic()
@@ -109,11 +93,53 @@ class Subscription:
             if m is not None and match(m):
                 return m
 
-    def _drain(self, match):
+    def answers(self, timeout: float, enough=None) -> list:
+        """Every message that came in answer to what was sent (a window of frames sent
+        before one wait), in order; [] when nothing came within `timeout` s of the
+        fleet's clock. Wall clock: gathers until enough(messages so far) says so, or
+        `timeout` is over, then takes what else is there."""
+        if self.vehicle.fleet.clock.lockstep:
+            return self._answered(self._drain_all, timeout)
+        out: list = []
+        deadline = time.monotonic() + timeout
+        while not (out and enough is not None and enough(out)):
+            left = deadline - time.monotonic()
+            m = self.get(left) if left > 0 else None
+            if m is None:
+                break
+            out.append(m)
+        return out + self._drain_all()
+
+    def _answered(self, take, timeout: float) -> list:
+        """Lock-step: a barrier first (every answer to what was sent is then here, and
+        the grants sent are the same every run), then take(); when that took nothing,
+        `timeout` of simulated time passes (the caller's retry timer) and take() again."""
+        clock = self.vehicle.fleet.clock
+        clock.barrier([self.vehicle.vehicle_id])
+        got = take()
+        if not got:
+            clock.wait(timeout)
+            got = take()
+        return got
+
+    def _drain(self, match) -> list:
+        """[the first queued message match() accepts] (those before it are dropped), or []."""
         while True:
             m = self.get_nowait()
-            if m is None or match(m):
-                return m
+            if m is None:
+                return []
+            if match(m):
+                return [m]
+
+    def _drain_all(self) -> list:
+        out = []
+        while (m := self.get_nowait()) is not None:
+            out.append(m)
+        return out
+
+
+def _any(_m) -> bool:
+    return True
 
 
 class Vehicle:
@@ -152,24 +178,22 @@ class Vehicle:
 
     # ---- sending ----
     def send(self, msg) -> None:
+        """A flight frame: the flight sender's sequence, counted and logged (lock-step:
+        stamped with the ground's simulated instant)."""
         with self.send_lock:
-            buf = msg.pack(self.mav)
-            self.mav.seq = (self.mav.seq + 1) % 256
-            self.mav.total_packets_sent += 1
+            buf = _pack(msg, self.mav)
             self.frames_tx += 1
             clock = self.fleet.clock
             if self.fleet.tlog is not None:
-                self.fleet.tlog.write(bytes(buf), clock.now_us() if clock.lockstep else None)
-            self.pub.put(bytes(buf))
+                self.fleet.tlog.write(buf, clock.now_us() if clock.lockstep else None)
+            self.pub.put(buf)
 
     def send_clock(self, t_us: int, cut: bool = False) -> None:
         """A lock-step grant (SIM_CLOCK) through the link, after every frame sent before
         it; not a flight frame, so not logged."""
         with self.send_lock:
-            msg = self.clock_mav.sim_clock_encode(int(t_us), self.vehicle_id, 1 if cut else 0)
-            buf = msg.pack(self.clock_mav)
-            self.clock_mav.seq = (self.clock_mav.seq + 1) % 256
-            self.pub.put(bytes(buf))
+            self.pub.put(_pack(self.clock_mav.sim_clock_encode(int(t_us), self.vehicle_id, 1 if cut else 0),
+                               self.clock_mav))
 
     def subscribe(self, types) -> Subscription:
         return Subscription(self, types)
@@ -333,6 +357,14 @@ class Vehicle:
             self.pub.undeclare()
         except Exception as exc:  # the session closed first: nothing left to undeclare
             log.debug("vehicle %d: undeclare on close: %s", self.vehicle_id, exc)
+
+
+def _pack(msg, mav) -> bytes:
+    """msg packed (and signed) by sender `mav`, whose sequence then moves on."""
+    buf = bytes(msg.pack(mav))
+    mav.seq = (mav.seq + 1) % 256
+    mav.total_packets_sent += 1
+    return buf
 
 
 class Fleet:

@@ -1,15 +1,20 @@
 """Ground side of the trajectory upload of the gcs dialect (firmware/mavlink/gcs.xml).
 
 Request-driven, in the manner of the MAVLink mission protocol: the ground sends
-TRAJECTORY_UPLOAD_START(upload_id, count, crc32), answers every
-TRAJECTORY_PIECE_REQUEST with the piece asked for, and finishes at
-TRAJECTORY_UPLOAD_ACK. When nothing comes back within the retry timeout it re-sends
-START (same upload_id), which makes the vehicle request its lowest missing piece
-again, or repeat its ACK if it has finished. The vehicle commits the pieces only when
-all are in and their CRC32 matches (atomic; the previous trajectory stays until then).
+TRAJECTORY_UPLOAD_START(upload_id, count, crc32), the vehicle answers it and every
+TRAJECTORY_PIECE with a TRAJECTORY_PIECE_REQUEST for its lowest missing piece, and
+the upload ends at TRAJECTORY_UPLOAD_ACK. The vehicle stores any piece of its upload
+in any order (firmware/sitl/sitl_upload.c, gcs.link.crtp_bridge), so the ground sends
+pieces ahead of the requests: a window of UPLOAD_WINDOW from the lowest piece asked
+for, then one wait for the answers (one barrier in lock-step, not one per piece).
+When nothing comes back within the retry timeout it re-sends START (same upload_id)
+with the window, which makes the vehicle request its lowest missing piece again, or
+repeat its ACK if it has finished. The vehicle commits the pieces only when all are
+in and their CRC32 matches (atomic; the previous trajectory stays until then).
+The read-back (download) asks for a window of pieces per wait the same way.
 
-Timeouts run on the fleet's clock (`Subscription.next`): simulated time in lock-step,
-so a retry there happens only when a frame was really lost.
+Timeouts run on the fleet's clock (`Subscription.answers`): simulated time in
+lock-step, so a retry there happens only when a frame was really lost.
 """
 
 from __future__ import annotations
@@ -26,6 +31,11 @@ from gcs.errors import InputError
 from gcs.facts import BEZIER3, CAPACITY_PARAM, HOLD, PIECE_COEFFS, POLY7, SINUSOID  # noqa: F401 (re-exported)
 
 COEFFS = 4 * PIECE_COEFFS  # x, y, z, yaw
+# Pieces sent per round trip (one wait, one lock-step barrier, per window): a quarter
+# of the 64-piece capacity, ~2.7 kB of frames, so a burst fits any link's queue and
+# the SITL's UDP buffer with room to spare, while a full upload takes 4 round trips
+# instead of 64.
+UPLOAD_WINDOW = 16
 
 
 @dataclass
@@ -101,70 +111,117 @@ class UploadResult:
 def upload(vehicle, pieces: list[Piece], *, retry_timeout: float = 0.02, max_retries: int = 50,
            deadline_s: float = 60.0, upload_id: int | None = None, progress=None) -> UploadResult:
     """Uploads `pieces` to a fleet vehicle (an object with `mav`, `send(msg)` and
-    `subscribe(types)`). Raises UploadError when the vehicle refuses or stops
-    answering. progress(n, count), if given, is called as the vehicle asks for piece
-    n - 1 (so the page can show how far the upload is)."""
+    `subscribe(types)`), a window of pieces per round trip (see the module docstring).
+    Raises UploadError when the vehicle refuses or stops answering. progress(n, count),
+    if given, is called as the vehicle tells it holds the first n pieces (n = count at
+    the ACK that commits them), so the page can show how far the upload is."""
     if not pieces:
         raise InputError("trajectory: no pieces to upload")
-    mod = vehicle.dialect
     rng = getattr(getattr(vehicle, "fleet", None), "rng", random)
-    uid = upload_id or rng.randint(1, 65535)
-    count = len(pieces)
-    crc = crc32(pieces)
-    tgt = vehicle.vehicle_id
+    run = _Upload(vehicle, pieces, upload_id or rng.randint(1, 65535), progress)
     t0 = time.monotonic()
-    sent = retries = 0
+    retries = 0
     with vehicle.subscribe({"TRAJECTORY_PIECE_REQUEST", "TRAJECTORY_UPLOAD_ACK"}) as q:
-        start = vehicle.mav.trajectory_upload_start_encode(tgt, 1, uid, count, crc)
-        vehicle.send(start)
-        sent += 1
+        run.send_window(start=True)
         while True:
             if time.monotonic() - t0 > deadline_s:
-                raise UploadError(f"vehicle {tgt}: upload {uid} timed out after {deadline_s} s")
-            m = q.next(retry_timeout)
-            if m is None:
+                raise UploadError(f"vehicle {run.tgt}: upload {run.uid} timed out after {deadline_s} s")
+            heard = [m for m in q.answers(retry_timeout, run.enough) if m.upload_id == run.uid]
+            if not heard:  # START or the whole window lost, or every answer: START again
                 retries += 1
                 if retries > max_retries:
-                    raise UploadError(f"vehicle {tgt}: no answer to upload {uid} after {max_retries} retries")
-                vehicle.send(vehicle.mav.trajectory_upload_start_encode(tgt, 1, uid, count, crc))
-                sent += 1
-                continue
-            if m.upload_id != uid:
+                    raise UploadError(f"vehicle {run.tgt}: no answer to upload {run.uid} after "
+                                      f"{max_retries} retries")
+                run.send_window(start=True)
                 continue
             retries = 0
-            if m.get_type() == "TRAJECTORY_PIECE_REQUEST":
-                if m.seq < count:
-                    p = pieces[m.seq]
-                    if progress is not None:
-                        progress(m.seq + 1, count)
-                    vehicle.send(vehicle.mav.trajectory_piece_encode(
-                        tgt, 1, uid, m.seq, count, p.type, p.duration32(), p.coeffs32()))
-                    sent += 1
-                continue
-            # ACK
-            if m.result != mod.GCS_TRAJECTORY_UPLOAD_ACCEPTED:
-                name = mod.enums["GCS_TRAJECTORY_UPLOAD_RESULT"][m.result].name
-                raise UploadError(f"vehicle {tgt}: upload {uid} refused: {name}")
-            if m.crc32 != crc or m.count != count:
-                raise UploadError(f"vehicle {tgt}: upload {uid} committed crc {m.crc32:#x} "
-                                  f"count {m.count}, expected {crc:#x} {count}")
-            return UploadResult(uid, count, crc, time.monotonic() - t0, sent, retries)
+            ack = next((m for m in heard if m.get_type() == "TRAJECTORY_UPLOAD_ACK"), None)
+            if ack is not None:
+                run.check_ack(ack)
+                return UploadResult(run.uid, run.count, run.crc, time.monotonic() - t0, run.sent, retries)
+            run.heard_requests([m.seq for m in heard])
+            run.send_window(start=False)
+
+
+class _Upload:
+    """One upload's ground side: what the vehicle is known to hold and what goes next.
+
+    The vehicle stores any piece of the upload it is in, in any order, and answers each
+    frame with a request for its lowest missing piece (or the ACK when it has them all),
+    so the ground need not wait for one request before sending the next piece: it sends
+    a window of UPLOAD_WINDOW pieces from the lowest one the vehicle asked for, then
+    waits once (one barrier in lock-step) for the answers. A request for piece s says
+    the vehicle holds every piece below s; the pieces above it are sent again, since the
+    vehicle does not say which of them it holds (a duplicate is harmless)."""
+
+    def __init__(self, vehicle, pieces: list[Piece], uid: int, progress):
+        self.vehicle, self.pieces, self.uid, self.progress = vehicle, pieces, uid, progress
+        self.tgt = vehicle.vehicle_id
+        self.count = len(pieces)
+        self.crc = crc32(pieces)
+        self.low = 0  # the vehicle holds every piece below it
+        self.window_end = 0
+        self.sent = 0
+
+    def send_window(self, start: bool) -> None:
+        v, tgt = self.vehicle, self.tgt
+        if start:
+            v.send(v.mav.trajectory_upload_start_encode(tgt, 1, self.uid, self.count, self.crc))
+            self.sent += 1
+        self.window_end = min(self.count, self.low + UPLOAD_WINDOW)
+        for seq in range(self.low, self.window_end):
+            p = self.pieces[seq]
+            v.send(v.mav.trajectory_piece_encode(tgt, 1, self.uid, seq, self.count, p.type, p.duration32(),
+                                                 p.coeffs32()))
+            self.sent += 1
+
+    def enough(self, answers) -> bool:
+        """Wall clock: every answer the window can bring is in."""
+        return any(m.upload_id == self.uid and (m.get_type() == "TRAJECTORY_UPLOAD_ACK" or m.seq >= self.window_end)
+                   for m in answers)
+
+    def heard_requests(self, seqs) -> None:
+        low = max([self.low] + [s for s in seqs if s < self.count])
+        if low > self.low and self.progress is not None:
+            self.progress(low, self.count)
+        self.low = low
+
+    def check_ack(self, ack) -> None:
+        mod = self.vehicle.dialect
+        if ack.result != mod.GCS_TRAJECTORY_UPLOAD_ACCEPTED:
+            name = mod.enums["GCS_TRAJECTORY_UPLOAD_RESULT"][ack.result].name
+            raise UploadError(f"vehicle {self.tgt}: upload {self.uid} refused: {name}")
+        if ack.crc32 != self.crc or ack.count != self.count:
+            raise UploadError(f"vehicle {self.tgt}: upload {self.uid} committed crc {ack.crc32:#x} "
+                              f"count {ack.count}, expected {self.crc:#x} {self.count}")
+        if self.progress is not None:
+            self.progress(self.count, self.count)
 
 
 def download(vehicle, count: int, *, retry_timeout: float = 0.02, max_retries: int = 50) -> list[Piece]:
-    """Reads the committed trajectory back, piece by piece (byte-exact checks)."""
+    """Reads the committed trajectory back (byte-exact checks): requests for up to
+    UPLOAD_WINDOW missing pieces, one wait for the answers, again until all are in."""
     tgt = vehicle.vehicle_id
-    out = []
+    got: dict[int, Piece] = {}
+    tries = 0
     with vehicle.subscribe({"TRAJECTORY_PIECE"}) as q:
-        for seq in range(count):
-            tries = 0
-            while True:
+        while len(got) < count:
+            asked = [s for s in range(count) if s not in got][:UPLOAD_WINDOW]
+            for seq in asked:
                 vehicle.send(vehicle.mav.trajectory_piece_request_encode(tgt, 1, 0, seq))
-                m = q.first(lambda r: r.upload_id == 0 and r.seq == seq, retry_timeout)
-                if m is not None:
-                    break
+            heard = [m for m in q.answers(retry_timeout, lambda ms: _read_back(ms, asked) == set(asked))
+                     if m.upload_id == 0 and m.seq in asked]
+            if not heard:
                 tries += 1
                 if tries > max_retries:
-                    raise UploadError(f"vehicle {tgt}: no answer reading piece {seq}")
-            out.append(Piece(m.piece_type, m.duration, np.array(m.coeffs, dtype=np.float32)))
-    return out
+                    raise UploadError(f"vehicle {tgt}: no answer reading piece {asked[0]}")
+                continue
+            tries = 0
+            for m in heard:
+                got.setdefault(m.seq, Piece(m.piece_type, m.duration, np.array(m.coeffs, dtype=np.float32)))
+    return [got[s] for s in range(count)]
+
+
+def _read_back(answers, asked) -> set:
+    """The pieces of `asked` that `answers` (TRAJECTORY_PIECE frames) hold."""
+    return {m.seq for m in answers if m.upload_id == 0 and m.seq in asked}

@@ -10,7 +10,7 @@ import socket
 
 import pytest
 
-from browser_helpers import screenshot
+from browser_helpers import upload_start_until_landed
 
 from gcs.sitl import REPO
 
@@ -44,14 +44,6 @@ def test_the_page_flies_a_crtp_vehicle(serve, page, tmp_path, crtp_vehicle):
     page.get_by_role("tab", name="Fleet").click()
     page.get_by_text(re.compile(r"Vehicle 1: idle")).first.wait_for(timeout=60_000)
     page.get_by_text("CRTP, our flight core").first.wait_for(timeout=60_000)  # the kind, from AUTOPILOT_VERSION
-    page.get_by_role("button", name="Upload").first.click()
-    page.get_by_text("trajectory uploaded").first.wait_for(timeout=60_000)
-    page.get_by_role("button", name="Start").first.click()
-    page.get_by_text("Vehicle 1: flying").first.wait_for(timeout=60_000)
-    screenshot(page, "crtp-flying")
-    page.get_by_text("Vehicle 1: landed").first.wait_for(timeout=120_000)
-    screenshot(page, "crtp-landed")
-    logs = list((tmp_path / "logs").glob("*.tlog"))
-    assert len(logs) == 1 and logs[0].stat().st_size > 10_000
+    upload_start_until_landed(page, tmp_path / "logs", "crtp")
     modes = [m["mode"] for m in crtp_vehicle.modes()]
     assert "follow" in modes and modes[-1] == "idle"  # the vehicle itself followed and is down

@@ -8,7 +8,7 @@ import shutil
 
 import pytest
 
-from browser_helpers import gui_field, screenshot
+from browser_helpers import gui_field, screenshot, upload_start_until_landed
 
 from gcs.headless_chromium import VIEWPORT
 
@@ -66,15 +66,7 @@ def test_click_jobs_add_obstacle_plan_upload_fly(serve, page, tmp_path):
     # fly it: upload to the vehicle, start, flying, then landed
     page.get_by_role("tab", name="Fleet").click()
     page.get_by_text(re.compile(r"Vehicle 1: (idle|unknown)")).first.wait_for(timeout=60_000)
-    page.get_by_role("button", name="Upload").first.click()
-    page.get_by_text("trajectory uploaded").first.wait_for(timeout=60_000)
-    page.get_by_role("button", name="Start").first.click()
-    page.get_by_text("Vehicle 1: flying").first.wait_for(timeout=60_000)
-    screenshot(page, "fleet-flying")
-    page.get_by_text("Vehicle 1: landed").first.wait_for(timeout=120_000)
-    screenshot(page, "fleet-landed")
-    logs = list((tmp_path / "logs").glob("*.tlog"))
-    assert len(logs) == 1 and logs[0].stat().st_size > 10_000
+    logs = [upload_start_until_landed(page, tmp_path / "logs", "fleet")]
 
     # replay the flight just recorded: open, scrub, play at 10x, pause
     page.get_by_role("tab", name="Replay").click()

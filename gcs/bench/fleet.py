@@ -13,8 +13,18 @@ started in sync, and land.
                   over all vehicles' frames during the flight
     start_skew_ms spread of the instants the vehicles started the trajectory at, on
                   CLOCK_MONOTONIC (as gcs fly reports it)
-    ui_frames_per_s  null: the page is not driven in this benchmark (gcs bench ui
-                  measures the page on its own)
+    ui_frames_per_s  the page's telemetry consumer driven in this process on the real
+                  fleet's subscriptions: gcs.ui.telemetry_feed.TelemetryFeed (what the
+                  Fleet tab of `gcs serve` runs) with a VehicleView per vehicle on a
+                  viser server of its own (loopback, no browser: the scene updates are
+                  made and queued as for the page; drawing pixels is the browser's and
+                  `gcs bench ui` measures that), drawn at the page's TELEMETRY_HZ.
+                  received: estimate ODOMETRY frames that entered the page's state,
+                  per vehicle and second of the flight window; drawn: draws that showed
+                  a new estimate, per vehicle and second; lost: frames the stamping
+                  subscriber (its own session) saw during the window that never
+                  reached the page's state (matched by vehicle and time_usec);
+                  min and mean over the vehicles
 
 A wall-clock figure on a shared machine: a benchmark, not a test."""
 
@@ -29,7 +39,8 @@ import time
 NAME = "fleet"
 HELP = "20 SITL vehicles at 50 Hz through a Zenoh router: loss, one-way latency, sync start skew"
 ODOMETRY_MSGID = 331
-TARGETS = {"vehicles": 20, "loss": 0.0, "latency_p99_ms": 5.0, "start_skew_ms": 1.0}
+TARGETS = {"vehicles": 20, "loss": 0.0, "latency_p99_ms": 5.0, "start_skew_ms": 1.0,
+           "ui_frames_per_s": {"vehicles": 10, "received": 50.0, "lost": 0}}
 
 
 def add_arguments(p) -> None:
@@ -48,6 +59,65 @@ def _start_router(port: int):
     return proc
 
 
+class _PageFeed:
+    """The page's telemetry consumer (gcs.ui.telemetry_feed) on the fleet, drawing into
+    VehicleViews of a viser server of its own at the page's rate, until close()."""
+
+    def __init__(self, fleet, ids):
+        import viser
+
+        from gcs.ui.fleet_panel import TELEMETRY_HZ
+        from gcs.ui.telemetry_feed import TelemetryFeed
+        from gcs.ui.vehicle_view import VehicleView
+
+        import rich
+
+        rich.reconfigure(stderr=True)  # viser's banner and "Server stopped": stdout is the --json document's
+        self.hz = TELEMETRY_HZ
+        self.server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        self.feed = TelemetryFeed(keep_stamps=True)
+        self.views = {}
+        for i, vid in enumerate(ids):
+            self.feed.add(vid, fleet.vehicle(vid))
+            self.views[vid] = VehicleView(self.server, f"vehicle-{vid}", i)
+        self.marks = {}
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._loop, name="bench-page-feed", daemon=True)
+        self.thread.start()
+
+    def _loop(self) -> None:
+        period = 1.0 / self.hz
+        while not self._stop.is_set():
+            t0 = time.monotonic()
+            self.feed.draw(self.views)
+            self._stop.wait(max(0.0, period - (time.monotonic() - t0)))
+
+    def mark(self, name: str) -> None:
+        self.marks[name] = {vid: f.drawn for vid, f in self.feed.feeds.items()}
+
+    def figures(self, seen: dict, window_s: float) -> dict:
+        """seen: vehicle id -> time_usec of the estimate frames stamped in the window."""
+        got = {vid: len(seen.get(vid, set()) & f.stamps) for vid, f in self.feed.feeds.items()}
+        lost = sum(len(seen.get(vid, set()) - f.stamps) for vid, f in self.feed.feeds.items())
+        drawn = {vid: self.marks["end"][vid] - self.marks["start"][vid] for vid in self.feed.feeds}
+        rx = [got[v] / window_s for v in sorted(got)]
+        dr = [drawn[v] / window_s for v in sorted(drawn)]
+        return {"vehicles": len(rx), "draw_hz": self.hz, "lost": lost,
+                "received": {"min": min(rx), "mean": sum(rx) / len(rx)},
+                "drawn": {"min": min(dr), "mean": sum(dr) / len(dr)}}
+
+    def close(self) -> None:
+        """Stops drawing (the counts stay for figures()); twice is once."""
+        if self._stop.is_set():
+            return
+        self._stop.set()
+        self.thread.join(5.0)
+        self.feed.draw(self.views)  # the frames still queued
+        for f in self.feed.feeds.values():
+            f.close()
+        self.server.stop()
+
+
 class _Stamps:
     """One-way latencies of the ODOMETRY frames on fleet/*/mav/up (a Zenoh subscriber
     of its own on the ground's session, stamping on arrival)."""
@@ -60,6 +130,7 @@ class _Stamps:
         self.to_mono = {s.vehicle_id: s.vehicle_to_monotonic_us for s in sitls}
         self.lat_us: list[int] = []
         self.counts: dict[int, int] = {}
+        self.seen: dict[int, set] = {}  # vehicle id -> time_usec of the estimate frames stamped
         self.on = False
         self.lock = threading.Lock()
         self.vehicle_id_of = transport.vehicle_id_of
@@ -80,6 +151,7 @@ class _Stamps:
                     self.lat_us.append(t_rx - conv(t_vehicle))
                     if f[6] != 25:  # the estimate's rate (the SITL's truth, component 25, rides beside)
                         self.counts[vid] = self.counts.get(vid, 0) + 1
+                        self.seen.setdefault(vid, set()).add(t_vehicle)
 
     def close(self) -> None:
         self.sub.undeclare()
@@ -96,7 +168,7 @@ def _line(duration: float = 4.0):
     return Trajectory([duration], c)
 
 
-def _fly(sim, fleet, stamps) -> dict:
+def _fly(sim, fleet, stamps, page=None) -> dict:
     """Take off, start in sync, fly, land (gcs.flight's sequence); telemetry stamped
     from the synchronised start to the end of the line."""
     import numpy as np
@@ -113,6 +185,8 @@ def _fly(sim, fleet, stamps) -> dict:
     arm_and_take_off(vs, {vid: plan.height for vid in ids}, clock)
     lost0 = {vid: vs[vid].lost for vid in ids}
     rx0 = {vid: vs[vid].frames_rx for vid in ids}
+    if page is not None:
+        page.mark("start")
     stamps.on = True
     t_flight = time.monotonic()
     try:
@@ -123,6 +197,8 @@ def _fly(sim, fleet, stamps) -> dict:
         clock.wait(plan.trajectory.duration)  # telemetry of the hover instead
     stamps.on = False
     window = time.monotonic() - t_flight
+    if page is not None:
+        page.mark("end")
     lost = sum(vs[v].lost - lost0[v] for v in ids)
     rx = sum(vs[v].frames_rx - rx0[v] for v in ids)
     try:  # the figures are taken; the SITL processes are stopped whatever happens here
@@ -159,7 +235,7 @@ def run(args) -> dict:
     port = transport.free_port()
     router = _start_router(port)
     sim = Simulation(n, lockstep=False, telemetry_hz=hz, connect=f"tcp/127.0.0.1:{port}", seed=5)
-    fleet = stamps = None
+    fleet = stamps = page = None
     try:
         fleet = Fleet(sim.ground_session())
         fleet.own_session = True
@@ -168,7 +244,9 @@ def run(args) -> dict:
         # latency, not the wait behind the fleet's parsing of every frame
         stamp_session = transport.open_session(connect=[sim.endpoint], routed=True)
         stamps = _Stamps(stamp_session, sim.sitls)
-        flown = _fly(sim, fleet, stamps)
+        page = _PageFeed(fleet, sim.ids)
+        flown = _fly(sim, fleet, stamps, page)
+        page.close()
         lat = sorted(stamps.lat_us)
         rates = [stamps.counts.get(v, 0) / flown["window_s"] for v in sim.ids]
         return {
@@ -177,16 +255,20 @@ def run(args) -> dict:
             "latency_ms": {"p50": _pct(lat, 0.5) / 1e3 if lat else None,
                            "p99": _pct(lat, 0.99) / 1e3 if lat else None,
                            "max": lat[-1] / 1e3 if lat else None, "samples": len(lat)},
-            "start_skew_ms": flown["skew_ms"], "ui_frames_per_s": None,
+            "start_skew_ms": flown["skew_ms"], "ui_frames_per_s": page.figures(stamps.seen, flown["window_s"]),
             "odometry_hz_min": min(rates), "frames_rx": flown["rx"], "frames_lost": flown["lost"],
             "sync_reschedules": flown["reschedules"], "sync_error": flown["sync_error"],
             "window_s": flown["window_s"], "load_average_1min": [load0, os.getloadavg()[0]],
             "notes": {"hosts": "one machine: router, bridges, SITLs and ground in the root network namespace "
                       "(tests/test_netns.py runs the namespaces)",
-                      "ui_frames_per_s": "not measured here: the page is not driven (gcs bench ui)"},
+                      "ui_frames_per_s": "the page's telemetry consumer (gcs.ui.telemetry_feed) in this process, "
+                      "drawing scene updates at the page's rate on a viser server without a browser (gcs bench ui: "
+                      "the browser)"},
             "targets": TARGETS,
         }
     finally:
+        if page is not None:
+            page.close()
         if stamps is not None:
             stamps.close()
             stamp_session.close()

@@ -50,6 +50,7 @@ class FleetOutcome:
     accepted: bool  # feasible and the separation kept (s >= 1.0), as `gcs plan` accepts it
     summary: str
     timing_ms: dict = field(default_factory=dict)
+    deconfliction: dict = field(default_factory=dict)  # the planner's report (before, pair, t_s, delays_s, ...)
 
     @property
     def order(self) -> list[str]:
@@ -86,4 +87,4 @@ def plan_fleet_mission(mission, progress=None) -> FleetOutcome:
         progress(1.0, "done")
     timing = {k: v for k, v in fp.timing_ms.items() if k != "total"}
     return FleetOutcome(fp.vehicles, conflicts, closest, fp.min_scaled_separation, fp.makespan_s, fp.feasible,
-                        accepted, summary, timing)
+                        accepted, summary, timing, fp.deconfliction)

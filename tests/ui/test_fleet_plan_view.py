@@ -111,8 +111,14 @@ def test_conflicts_before_deconfliction_and_the_closest_approach_are_marked(plan
     m, app = planned_app
     o, view = app.plan_panel.fleet_outcome, app.plan_panel.fleet_view
     before = [without_holds(v.trajectory, v.holds) for v in o.vehicles]
-    # fleet3's plans collide before the deconfliction delays (the planner's own report)
-    assert o.conflicts and all(mk.scaled < 1.0 and mk.kind == "conflict" for mk in o.conflicts)
+    # the marks agree with the planner's own check of the plans before the delays (its
+    # report's "before"): conflicts exactly when it is under 1.0, the smallest the same
+    # (the same grid); whether fleet3's allocation needs delays is the planner's business
+    reported = o.deconfliction["before"]
+    assert bool(o.conflicts) == (reported < 1.0)
+    if o.conflicts:
+        assert min(mk.scaled for mk in o.conflicts) == pytest.approx(reported, abs=1e-9)
+    assert all(mk.scaled < 1.0 and mk.kind == "conflict" for mk in o.conflicts)
     for mk in o.conflicts:
         a, b = (o.vehicles[[v.id for v in o.vehicles].index(i)] for i in mk.vehicles)
         pa = without_holds(a.trajectory, a.holds).evaluate([mk.t_s], 0)[0, 0, :3]
@@ -138,3 +144,27 @@ def test_the_fleet_slider_moves_every_ghost_along_its_own_trajectory(planned_app
             np.testing.assert_allclose(view.ghost_at(v.id), want, atol=1e-9)
     first, last = ghost_positions(view.trajs, 0.0), ghost_positions(view.trajs, 20.0)
     assert np.all(np.linalg.norm(last - first, axis=1) > 0.1)  # every ghost moved
+
+
+def test_two_vehicles_crossing_are_marked_before_and_kept_apart_after(tmp_path):
+    """Diagonals that cross at the same instant: a conflict before the deconfliction,
+    none as flown (one vehicle waits)."""
+    import json
+
+    from gcs.ui.planner import plan_fleet_mission
+
+    doc = {"version": 1, "name": "crossing", "room": {"min": [0, 0, 0], "max": [4, 4, 2.5]}, "start": [0.5, 1.0, 0.0],
+           "return_home": False, "flight_height": 1.0,
+           "fleet": [{"id": "a", "home": [0.5, 1.0, 0.0]}, {"id": "b", "home": [0.5, 3.0, 0.0]}],
+           "jobs": [{"id": "JA", "position": [3.5, 3.0, 1.0], "vehicle": "a"},
+                    {"id": "JB", "position": [3.5, 1.0, 1.0], "vehicle": "b"}], "obstacles": []}
+    path = tmp_path / "crossing.json"
+    path.write_text(json.dumps(doc))
+    m = mission_io.load(path)
+    o = plan_fleet_mission(m)
+    assert o.conflicts, o.deconfliction
+    for mk in o.conflicts:
+        assert mk.vehicles == ("a", "b") and m.separation.scaled(mk.points[0] - mk.points[1]) < 1.0
+    assert o.accepted and o.closest.scaled >= 1.0 and o.deconfliction["delays_s"]
+    # as flown, the trajectories (with the wait) keep apart at every instant of the grid
+    assert conflict_marks([v.trajectory for v in o.vehicles], ["a", "b"], m.separation, m.vehicle.max_speed) == []

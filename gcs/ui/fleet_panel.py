@@ -321,6 +321,9 @@ class FleetPanel:
         from gcs.flight_prep import approach, trim_ground
 
         traj = self.plan_panel.trajectory
+        if traj is None and getattr(self.plan_panel, "fleet_outcome", None) is not None:
+            raise InputError("the plan is a fleet plan (one trajectory per fleet vehicle, from its own home): "
+                             "fly it with `gcs fly MISSION`; this tab flies one trajectory on every vehicle")
         if traj is None:
             raise InputError("nothing to upload: press Plan first (or preview a trajectory file)")
         start = self.mission_start() if self.mission_start else None

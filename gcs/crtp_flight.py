@@ -179,7 +179,7 @@ def fly_crazyflies(path_or_traj, uris, *, log=None, seed: int = 1, what: str | N
     finally:
         from gcs.flight_log import release
 
-        release(fleet, tlog, tmp, *bridges)
+        release(fleet, tlog, tmp, *(b.stop for b in bridges))
 
 
 def _follow_and_land(clock, vs: dict, start: dict, trajs: dict) -> None:

@@ -129,7 +129,7 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
             result.update(fleet_report(fleet_planned))
         return result
     finally:
-        release(fleet, tlog, tmp, sim, session)
+        release(fleet, tlog, tmp, sim.stop, session.close if session is not None else None)
 
 
 def _fly_plan(sim, fleet, clock, plan: FlightPlan, ids, cut_link_at_s, cut_vehicle) -> dict:

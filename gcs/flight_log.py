@@ -31,15 +31,16 @@ def open_log(log):
         raise InputError(f"--log: {log} exists; a flight log is never overwritten") from None
 
 
-def release(fleet, tlog, tmp, *others) -> None:
-    """The end of a flight, whatever happened: the fleet closed, then each of `others`
-    that is not None stopped (`stop()`: vehicles, bridges) or closed (`close()`: a
-    session), the log closed and a temporary log removed."""
+def release(fleet, tlog, tmp, *ends) -> None:
+    """The end of a flight, whatever happened: the fleet closed, then each of `ends`
+    that is not None called (each a callable of no arguments that ends one thing the
+    flight started: `sim.stop`, `bridge.stop`, `session.close`), the log closed and a
+    temporary log removed."""
     if fleet is not None:
         fleet.close()
-    for o in others:
-        if o is not None:
-            (o.stop if hasattr(o, "stop") else o.close)()
+    for end in ends:
+        if end is not None:
+            end()
     tlog.close()
     if tmp:
         try:

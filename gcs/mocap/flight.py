@@ -53,4 +53,4 @@ def fly(traj, *, system: MocapSystem | None = None, seed: int = 1, log: str | No
                            "cameras": len(system.cameras), "markers": len(system.markers)}
         return result
     finally:
-        flight_mod.release(fleet, tlog, tmp, sim)
+        flight_mod.release(fleet, tlog, tmp, sim.stop)

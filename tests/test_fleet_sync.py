@@ -8,6 +8,7 @@ Vehicle parameter set: crazyflie2."""
 import numpy as np
 import pytest
 
+from gcs.bench.sync import estimate_rates_hz
 from gcs.flight import fly
 from gcs.trajectory import Trajectory
 
@@ -34,9 +35,15 @@ def test_three_wall_clock_vehicles_start_together_and_land():
         assert v["failsafe_events"] == 0
 
 
-def test_three_vehicles_lockstep_offsets_exact():
-    r = fly(hover_line(), vehicles=3, lockstep=True, seed=5)
+def test_three_vehicles_lockstep_offsets_exact(tmp_path):
+    log = tmp_path / "sync.tlog"
+    r = fly(hover_line(), vehicles=3, lockstep=True, seed=5, log=str(log))
     for v in r["vehicles"].values():
         assert abs(v["clock_offset_us"] - v["true_clock_offset_us"]) <= 1
         assert v["home"][0] in (0.0, 1.0, 2.0)
     assert r["start_skew_ms"] <= 0.001
+    # `gcs bench sync`'s telemetry rate counts the estimate stream only (ODOMETRY of
+    # component 1, sent at 50 Hz): in simulated time it is 50 Hz, while all the frames
+    # a vehicle sends (truth, setpoints, heartbeats, ...) come several times as often
+    rates = estimate_rates_hz(log, [1, 2, 3])
+    assert all(abs(hz - 50.0) < 1.0 for hz in rates.values()), rates

@@ -4,12 +4,10 @@ order, stamped with simulated time), for 1 and 3 vehicles, perfect sensors and U
 TOA, with and without 30 % frame loss, and also while busy processes hog both cores.
 Real SITL processes, bridges and Zenoh (gcs.flight). Parameter set: crazyflie2."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
+from gcs.bench.sync import busy_processes
 from gcs.flight import fly
 from gcs.logs.tlog import iter_records
 from gcs.trajectory import Trajectory, hermite_piece
@@ -63,12 +61,7 @@ def test_the_seed_matters(tmp_path):
 
 def test_same_flight_log_while_both_cores_are_busy(tmp_path):
     quiet = flown(tmp_path, "quiet", vehicles=3, sensors="uwb-toa", loss=0.3)
-    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
-    try:
+    with busy_processes(2):  # both cores
         busy = [flown(tmp_path, f"busy{i}", vehicles=3, sensors="uwb-toa", loss=0.3) for i in range(2)]
-    finally:
-        for h in hogs:
-            h.kill()
-            h.wait()
     for r in busy:
         assert r["log_sha256"] == quiet["log_sha256"], first_difference(quiet["log"], r["log"])

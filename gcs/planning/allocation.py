@@ -100,6 +100,19 @@ def _polish(A, travel, start, route, end, ready):
     return new if (new_t[1], new_t[0]) < (old_t[1] - EPS, old_t[0]) else route
 
 
+def _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed):
+    """The ruin-and-recreate annealing (K.ruin_recreate) with its temperatures scaled by
+    the mean route time of the current solution; the number of accepted rounds."""
+    if len(jobs) < 3 or rounds <= 0:
+        return 0
+    V = len(L)
+    nb = K.neighbours(A, np.asarray(jobs, np.int64), min(NEIGHBOURS, len(jobs) - 1))
+    scale = max(EPS, sum(_route_time(A, st[k], list(R[k, :L[k]]), en[k], rd[k])[1] - rd[k] for k in range(V)) / V)
+    q = max(2, min(RUIN_MAX, len(jobs) // 4))
+    return K.ruin_recreate(A, R, L, st, en, rd, cap, fixed, objective, nb, rounds, q, STRING_MAX, FOLD_WEIGHT,
+                           T_START * scale, T_END * scale, seed)
+
+
 def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, rounds, seed):
     """One class: routes of `jobs` per vehicle (lists), or InfeasibleError(job)."""
     V = len(starts)
@@ -115,29 +128,30 @@ def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, round
         R[:], L[:] = -1, 0
         K.insert_all(A, R, L, st, en, rd, np.inf, fixed, 0, seq)
         K.local_search(A, D, R, L, st, en, rd, np.inf, fixed, 0, 100_000)
-        K.ruin_recreate(A, D, R, L, st, en, rd, np.inf, fixed, 0, rounds, max(2, min(12, len(jobs) // 8)), seed,
-                        SEARCH_ROUNDS)
+        _anneal(A, R, L, st, en, rd, np.inf, fixed, jobs, 0, rounds, seed)
         longest = max(_route_time(A, starts[k], list(R[k, :L[k]]), ends[k], ready[k])[1] for k in range(V))
         bad = -1 if longest <= cap + EPS else bad
     if bad >= 0:
         raise InfeasibleError(int(bad))
+    kept = _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed)
     if objective == 1:
         K.local_search(A, D, R, L, st, en, rd, cap, fixed, 0, 100_000)
     K.local_search(A, D, R, L, st, en, rd, cap, fixed, objective, 100_000)
-    q = max(2, min(12, len(jobs) // 8))
-    kept = (K.ruin_recreate(A, D, R, L, st, en, rd, cap, fixed, objective, rounds, q, seed, SEARCH_ROUNDS)
-            if len(jobs) > 2 else 0)
     routes = [[int(u) for u in R[k, : L[k]]] for k in range(V)]
     routes = [_polish(A, travel, starts[k], routes[k], ends[k], ready[k]) for k in range(V)]
     return routes, kept
 
 
-SEARCH_ROUNDS = 60  # moves of the local search after each ruin (a bound, for the time)
+NEIGHBOURS = 30  # jobs near a ruin's pivot whose routes lose a string
+RUIN_MAX = 12  # jobs out per ruin, at most
+STRING_MAX = 6  # consecutive jobs out of one route, at most
+FOLD_WEIGHT = 0.1  # weight of the next key in the annealing's folded objective
+T_START, T_END = 0.01, 0.0002  # annealing temperatures, fractions of the mean route time
 
 
 def default_rounds(n_jobs: int) -> int:
     """Ruin-and-recreate rounds per class (what `gcs bench allocation` measures)."""
-    return int(min(400, 40 + n_jobs))
+    return int(min(20_000, 100 * n_jobs))
 
 
 def allocate(inst: Instance, n_vehicles: int, objective: str = "minmax", seed: int = 0,

@@ -15,15 +15,16 @@ import numpy as np
 from numba import njit
 
 EPS = 1e-9
+BLINK = 0.01  # chance that the recreate passes over a better position (diversity)
 
 
 @njit(cache=True)
 def _node(R, L, starts, ends, k, p):
-    if p == 0:
-        return starts[k]
-    if p == L[k] + 1:
-        return ends[k]
-    return R[k, p - 1]
+    # one return only: numba inlines (and drops the array reference counts of) a
+    # function with a single exit, not one with several (50 ns a call otherwise)
+    v = R[k, p - 1] if 0 < p <= L[k] else 0
+    v = starts[k] if p == 0 else v
+    return ends[k] if p == L[k] + 1 else v
 
 
 @njit(cache=True)
@@ -34,10 +35,10 @@ def _times(A, R, L, starts, ends, ready, k):
     for p in range(L[k]):
         f += A[prev, R[k, p]]
         prev = R[k, p]
-    f += A[prev, ends[k]]
+    d = f
     if L[k] == 0:
-        return np.nan, f
-    return f - A[prev, ends[k]], f
+        d = np.nan
+    return d, f + A[prev, ends[k]]
 
 
 @njit(cache=True)
@@ -57,24 +58,20 @@ def _key(done, final, ready, objective, k1, d1, f1, k2, d2, f2):
         if f > fmax:
             fmax = f
         travel += f - ready[k]
+    r0, r1, r2 = dmax, fmax, travel
     if objective == 1:
-        return travel, 0.0, 0.0
+        r0, r1, r2 = travel, 0.0, 0.0
     if objective == 2:
-        return fmax, travel, 0.0
-    return dmax, fmax, travel
+        r0, r1, r2 = fmax, travel, 0.0
+    return r0, r1, r2
 
 
 @njit(cache=True)
 def _better(a0, a1, a2, b0, b1, b2):
-    if a0 < b0 - EPS * max(1.0, abs(b0)):
-        return True
-    if a0 > b0 + EPS * max(1.0, abs(b0)):
-        return False
-    if a1 < b1 - EPS * max(1.0, abs(b1)):
-        return True
-    if a1 > b1 + EPS * max(1.0, abs(b1)):
-        return False
-    return a2 < b2 - EPS * max(1.0, abs(b2))
+    e0, e1, e2 = EPS * max(1.0, abs(b0)), EPS * max(1.0, abs(b1)), EPS * max(1.0, abs(b2))
+    tie0 = abs(a0 - b0) <= e0
+    tie1 = abs(a1 - b1) <= e1
+    return (a0 < b0 - e0) or (tie0 and a1 < b1 - e1) or (tie0 and tie1 and a2 < b2 - e2)
 
 
 @njit(cache=True)
@@ -89,7 +86,9 @@ def _insert_delta(A, R, L, starts, ends, final, k, g, u):
     a = _node(R, L, starts, ends, k, g)
     b = _node(R, L, starts, ends, k, g + 1)
     f = final[k] + A[a, u] + A[u, b] - A[a, b]
-    last = u if g == L[k] else R[k, L[k] - 1]
+    last = _node(R, L, starts, ends, k, L[k])
+    if g == L[k]:  # `if`, not a conditional expression: that one costs 60 ns a call in numba
+        last = u
     return f - A[last, ends[k]], f
 
 
@@ -100,10 +99,13 @@ def _remove_delta(A, R, L, starts, ends, final, k, i):
     u = R[k, i]
     b = _node(R, L, starts, ends, k, i + 2)
     f = final[k] + A[a, b] - A[a, u] - A[u, b]
+    last = _node(R, L, starts, ends, k, L[k])
+    if i == L[k] - 1:
+        last = a
+    d = f - A[last, ends[k]]
     if L[k] == 1:
-        return np.nan, f
-    last = a if i == L[k] - 1 else R[k, L[k] - 1]
-    return f - A[last, ends[k]], f
+        d = np.nan
+    return d, f
 
 
 @njit(cache=True)
@@ -175,7 +177,9 @@ def _replace_delta(A, R, L, starts, ends, final, k, i, w):
     u = R[k, i]
     b = _node(R, L, starts, ends, k, i + 2)
     f = final[k] + A[a, w] + A[w, b] - A[a, u] - A[u, b]
-    last = w if i == L[k] - 1 else R[k, L[k] - 1]
+    last = _node(R, L, starts, ends, k, L[k])
+    if i == L[k] - 1:
+        last = w
     return f - A[last, ends[k]], f
 
 
@@ -220,14 +224,16 @@ def _joined(A, R, L, starts, ends, pa, ka, i, pb, kb, j):
     head = _node(R, L, starts, ends, ka, i)
     end = ends[ka]
     Lb = L[kb]
-    if j < Lb:
-        first, last = R[kb, j], R[kb, Lb - 1]
-        f = pa[i] + A[head, first] + (pb[Lb] - pb[j + 1]) + A[last, end]
-        return f - A[last, end], f
-    f = pa[i] + A[head, end]
-    if i == 0:
-        return np.nan, f
-    return f - A[head, end], f
+    first = _node(R, L, starts, ends, kb, j + 1)
+    last = _node(R, L, starts, ends, kb, Lb)
+    d = pa[i] + A[head, first] + pb[Lb] - pb[min(j + 1, Lb)]
+    f = d + A[last, end]
+    if j >= Lb:
+        d = pa[i]
+        f = pa[i] + A[head, end]
+        if i == 0:
+            d = np.nan
+    return d, f
 
 
 @njit(cache=True)
@@ -437,50 +443,171 @@ def _stage_key(A, R, L, starts, ends, ready, objective):
 
 
 @njit(cache=True)
-def ruin_recreate(A, D, R, L, starts, ends, ready, cap, fixed, objective, rounds, q, seed, search_rounds):
-    """Rounds of: remove the q movable jobs nearest a random one, re-insert them
-    cheapest-first, local search; kept when the stage objective improves."""
+def neighbours(A, jobs, size):
+    """nb[u] = the `size` jobs of the stage nearest job u (both ways), -1 padded."""
+    nb = np.full((A.shape[0], size), -1, np.int64)
+    d = np.empty(len(jobs))
+    for u in jobs:
+        for i in range(len(jobs)):
+            v = jobs[i]
+            d[i] = np.inf if v == u else A[u, v] + A[v, u]
+        order = np.argsort(d)
+        for i in range(min(size, len(jobs) - 1)):
+            nb[u, i] = jobs[order[i]]
+    return nb
+
+
+@njit(cache=True)
+def _scalar(objective, w, dmax, fmax, travel):
+    """The lexicographic key folded into one number, for the annealing's acceptance."""
+    s = dmax + w * fmax + w * w * travel
+    if objective == 1:
+        s = travel
+    if objective == 2:
+        s = fmax + w * travel
+    return s
+
+
+@njit(cache=True)
+def _others(done, final, ready, k):
+    """(latest done, latest final, total travel) of the routes other than k."""
+    dmax, fmax, travel = 0.0, 0.0, 0.0
+    for l in range(len(done)):
+        if l == k:
+            continue
+        if done[l] == done[l] and done[l] > dmax:
+            dmax = done[l]
+        fmax = max(fmax, final[l])
+        travel += final[l] - ready[l]
+    return dmax, fmax, travel
+
+
+@njit(cache=True)
+def _locate(R, L, route_of, pos_of):
+    route_of[:] = -1
+    for k in range(len(L)):
+        for p in range(L[k]):
+            route_of[R[k, p]] = k
+            pos_of[R[k, p]] = p
+
+
+@njit(cache=True)
+def _ruin(R, L, fixed, nb, pivot, q, lmax, route_of, pos_of, out):
+    """Strings (runs of consecutive jobs) removed from the routes of the jobs nearest
+    the pivot, at most one string per route, until q jobs are out; their number."""
+    touched = np.zeros(len(L), np.bool_)
+    nout = 0
+    for c in range(-1, nb.shape[1]):
+        v = pivot if c < 0 else nb[pivot, c]
+        if nout >= q or v < 0:
+            break
+        k = route_of[v]
+        if k < 0 or touched[k] or fixed[v] >= 0:
+            continue
+        touched[k] = True
+        ls = np.random.randint(1, min(lmax, L[k], q - nout) + 1)
+        first = min(max(pos_of[v] - np.random.randint(ls), 0), L[k] - ls)
+        p, left = first, ls
+        while left > 0 and p < L[k]:
+            if fixed[R[k, p]] >= 0:
+                p += 1
+            else:
+                u = _remove_at(R, L, k, p)
+                route_of[u] = -1
+                out[nout] = u
+                nout += 1
+            left -= 1
+        for p in range(L[k]):
+            pos_of[R[k, p]] = p
+    return nout
+
+
+@njit(cache=True)
+def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, out, nout, far):
+    """Insert the removed jobs one by one where the folded key grows least (a few
+    positions blinked at random), in a random, far-first or near-first order; False
+    when one fits nowhere within the cap."""
+    mode = np.random.randint(3)
+    keys = np.random.random(nout) if mode == 0 else far[out[:nout]] * (1.0 if mode == 2 else -1.0)
+    for u in out[:nout][np.argsort(keys)]:
+        bk, bg, bs, bd, bf = -1, -1, np.inf, 0.0, 0.0
+        for k in range(len(L)):
+            od, of, ot = _others(done, final, ready, k)
+            for g in range(L[k] + 1):
+                d, f = _insert_delta(A, R, L, starts, ends, final, k, g, u)
+                if f > cap + EPS:
+                    continue
+                dd = od
+                if d == d and d > od:
+                    dd = d
+                s = _scalar(objective, w, dd, max(of, f), ot + f - ready[k])
+                if s < bs and np.random.random() >= BLINK:
+                    bk, bg, bs, bd, bf = k, g, s, d, f
+        if bk < 0:
+            return False
+        _insert_at(R, L, bk, bg, u)
+        done[bk], final[bk] = bd, bf
+    return True
+
+
+@njit(cache=True)
+def _folded(A, R, L, starts, ends, ready, done, final, objective, w):
+    _all_times(A, R, L, starts, ends, ready, done, final)
+    k0, k1, k2 = _key(done, final, ready, objective, -1, 0.0, 0.0, -1, 0.0, 0.0)
+    dmax, fmax, travel = _others(done, final, ready, -1)
+    return _scalar(objective, w, dmax, fmax, travel), k0, k1, k2
+
+
+@njit(cache=True)
+def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters, q, lmax, w, t0, t1, seed):
+    """Simulated annealing over ruin (strings near a random job, `_ruin`) and recreate
+    (`_recreate`): a new solution is accepted when its folded key is below the current
+    one plus T ln(1/U), T cooling geometrically from t0 to t1 (a record-to-record
+    threshold); R, L end as the best by the stage's lexicographic key. Returns the
+    number of accepted rounds."""
     np.random.seed(seed)
     m = len(L)
-    kept = 0
-    for _ in range(rounds):
-        movable = np.empty(R.shape[1], np.int64)
-        nm = 0
-        for k in range(m):
-            for p in range(L[k]):
-                if fixed[R[k, p]] < 0:
-                    movable[nm] = R[k, p]
-                    nm += 1
-        if nm < 2:
-            return kept
-        R0, L0 = R.copy(), L.copy()
-        b0, b1, b2 = _stage_key(A, R, L, starts, ends, ready, objective)
-        pivot = movable[np.random.randint(nm)]
-        dist = np.empty(nm)
-        for i in range(nm):
-            dist[i] = A[pivot, movable[i]] + A[movable[i], pivot]
-        out = movable[:nm][np.argsort(dist)[: min(q, nm)]]
-        for k in range(m):
-            p = 0
-            while p < L[k]:
-                hit = False
-                for u in out:
-                    if R[k, p] == u:
-                        hit = True
-                if hit:
-                    _remove_at(R, L, k, p)
-                else:
-                    p += 1
-        np.random.shuffle(out)
-        if insert_all(A, R, L, starts, ends, ready, cap, fixed, objective, out) >= 0:
-            R[:] = R0
-            L[:] = L0
+    done, final = np.empty(m), np.empty(m)
+    route_of, pos_of = np.full(A.shape[0], -1, np.int64), np.zeros(A.shape[0], np.int64)
+    out = np.empty(R.shape[1], np.int64)
+    far = np.zeros(A.shape[0])
+    for k in range(m):
+        for p in range(L[k]):
+            far[R[k, p]] = A[starts[k], R[k, p]]
+    cur, b0, b1, b2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w)
+    Rb, Lb, Rc, Lc = R.copy(), L.copy(), R.copy(), L.copy()
+    movable = np.empty(R.size, np.int64)
+    nm = 0
+    for u in R.ravel():
+        if u >= 0 and fixed[u] < 0:
+            movable[nm] = u
+            nm += 1
+    if nm < 2:
+        return 0
+    movable = movable[:nm]
+    accepted = 0
+    for it in range(iters):
+        temp = t0 * (t1 / t0) ** (it / iters)
+        _locate(R, L, route_of, pos_of)
+        nout = _ruin(R, L, fixed, nb, movable[np.random.randint(len(movable))], np.random.randint(1, q + 1), lmax,
+                     route_of, pos_of, out)
+        _all_times(A, R, L, starts, ends, ready, done, final)
+        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, out, nout, far)
+        if ok:
+            s, k0, k1, k2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w)
+            ok = s < cur - temp * np.log(np.random.random())
+        if not ok:
+            R[:] = Rc
+            L[:] = Lc
             continue
-        local_search(A, D, R, L, starts, ends, ready, cap, fixed, objective, search_rounds)
-        n0, n1, n2 = _stage_key(A, R, L, starts, ends, ready, objective)
-        if _better(n0, n1, n2, b0, b1, b2):
-            kept += 1
-        else:
-            R[:] = R0
-            L[:] = L0
-    return kept
+        accepted += 1
+        cur = s
+        Rc[:] = R
+        Lc[:] = L
+        if _better(k0, k1, k2, b0, b1, b2):
+            b0, b1, b2 = k0, k1, k2
+            Rb[:] = R
+            Lb[:] = L
+    R[:] = Rb
+    L[:] = Lb
+    return accepted

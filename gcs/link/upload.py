@@ -32,9 +32,9 @@ from gcs.facts import BEZIER3, CAPACITY_PARAM, HOLD, PIECE_COEFFS, POLY7, SINUSO
 
 COEFFS = 4 * PIECE_COEFFS  # x, y, z, yaw
 # Pieces sent per round trip (one wait, one lock-step barrier, per window): a quarter
-# of the 64-piece capacity, ~2.7 kB of frames, so a burst fits any link's queue and
-# the SITL's UDP buffer with room to spare, while a full upload takes 4 round trips
-# instead of 64.
+# of the 64-piece capacity, ~2.7 kB of frames (a TRAJECTORY_PIECE is ~170 B), a burst
+# far below the SITL's and the bridge's 1 MiB UDP buffers and short on a slow radio,
+# while a full upload takes 4 round trips instead of 64.
 UPLOAD_WINDOW = 16
 
 

@@ -2,7 +2,8 @@
 fleet) under 30 % frame loss with duplicates and reordering in both directions:
 20 uploads of 60 pieces out of 20 succeed, and the vehicle's committed trajectory read
 back is byte-exact. Also: a refused upload (a bad piece, over the total time, too
-many) leaves the previous trajectory in place.
+many) leaves the previous trajectory in place; and a lossless lock-step upload and
+read-back take one barrier per window of up.UPLOAD_WINDOW pieces, not one per piece.
 Vehicle parameter set: crazyflie2."""
 
 import numpy as np
@@ -94,6 +95,32 @@ def test_refused_upload_keeps_previous_trajectory():
         with pytest.raises(up.UploadError, match="NO_SPACE"):
             v.upload(too_many)
         assert [p.packed() for p in v.download(10)] == [p.packed() for p in first]
+    finally:
+        fleet.close()
+        sim.stop()
+
+
+def test_lockstep_upload_takes_one_barrier_per_window(monkeypatch):
+    """Counted grants, not time: 60 pieces without loss go in ceil(60 / window) round
+    trips, each piece sent once, and come back in as many."""
+    sim = Simulation(1, lockstep=True, seed=3)
+    fleet = Fleet(listen=[sim.endpoint])
+    try:
+        sim.start()
+        clock = sim.attach(fleet, timeout=20)
+        barriers = []
+        plain = clock.barrier
+        monkeypatch.setattr(clock, "barrier", lambda ids=None: (barriers.append(ids), plain(ids))[1])
+        v = fleet.vehicle(1)
+        pieces = random_pieces(np.random.default_rng(2), 60)
+        t0 = clock.now_us()
+        r = v.upload(pieces)
+        windows = -(-60 // up.UPLOAD_WINDOW)
+        assert len(barriers) == windows and r.frames_sent == 61  # START and each piece once
+        assert clock.now_us() == t0  # no retry timer ran: no simulated time passed
+        barriers.clear()
+        assert [p.packed() for p in v.download(60)] == [p.packed() for p in pieces]
+        assert len(barriers) == windows
     finally:
         fleet.close()
         sim.stop()

@@ -22,11 +22,24 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import Protocol
 
 # Simulated time per grant when waiting: the ground acts (heartbeats, polls) at least
 # this often. 20 ms is the heartbeat granularity the fleet needs (it sends every 200 ms).
 GRANT_STEP_US = 20_000
 TICK_US = 1000  # the SITL steps whole milliseconds
+
+
+class Clock(Protocol):
+    """The ground clock's protocol (the module docstring): WallClock, LockstepClock."""
+
+    lockstep: bool
+
+    def now_us(self) -> int: ...
+
+    def wait(self, seconds: float) -> None: ...
+
+    def barrier(self, ids=None) -> None: ...
 
 
 class WallClock:

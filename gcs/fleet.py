@@ -28,7 +28,7 @@ import threading
 import time
 from collections import deque
 
-from gcs.clocks import WallClock
+from gcs.clocks import Clock, WallClock
 from gcs.link import dialect, frames, signing, transport
 from gcs.link import upload as upload_mod
 
@@ -370,7 +370,7 @@ def _pack(msg, mav) -> bytes:
 class Fleet:
     def __init__(self, session=None, *, listen=None, connect=None, key: bytes | None = None,
                  tlog=None, seed: int | None = None):
-        self.clock = WallClock()
+        self.clock: Clock = WallClock()
         # upload ids: seeded in lock-step runs (the same every run), random otherwise
         self.rng = random.Random(seed) if seed is not None else random.SystemRandom()
         self.own_session = session is None
@@ -404,7 +404,7 @@ class Fleet:
                 self.events.append((time.monotonic(), vid, "lost"))
             self.changed.notify_all()
 
-    def attach_clock(self, clock) -> None:
+    def attach_clock(self, clock: Clock | None) -> None:
         """The ground clock every wait of the fleet runs on (None: the wall clock)."""
         self.clock = clock if clock is not None else WallClock()
 

@@ -17,7 +17,8 @@ add_custom_command(
   VERBATIM)
 add_custom_target(gcs_mavlink ALL DEPENDS ${GCS_MAVLINK_OUT}/stamp)
 
-add_library(sitl_lib STATIC sitl_physics.c sitl_sensors.c sitl_upload.c sitl_frames.c sitl_crtp.c sitl_udp.c)
+add_library(sitl_lib STATIC sitl_physics.c sitl_sensors.c sitl_upload.c sitl_frames.c sitl_crtp.c sitl_udp.c
+            sitl_battery.c sitl_link.c sitl_options.c sitl_telemetry.c sitl_input.c sitl_commands.c sitl_feed.c)
 add_dependencies(sitl_lib gcs_mavlink)
 target_include_directories(sitl_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # generated headers as system headers: their warnings are not ours
@@ -27,7 +28,7 @@ target_compile_options(sitl_lib PRIVATE ${FC_WARNINGS})
 
 add_executable(sitl sitl_main.c)
 target_link_libraries(sitl PRIVATE sitl_lib)
-target_compile_options(sitl PRIVATE ${FC_WARNINGS} -Wno-missing-prototypes)
+target_compile_options(sitl PRIVATE ${FC_WARNINGS})
 if(NOT CMAKE_BUILD_TYPE)
   target_compile_options(sitl PRIVATE -O2)
   target_compile_options(sitl_lib PRIVATE -O2)

@@ -31,14 +31,17 @@ def gui_field(page, label: str):
 FLIGHT_TIMEOUT_MS = 120_000  # a flight of the SITL on a busy machine: bounds that only decide a failure
 
 
-def upload_start_until_landed(page, logs_dir, name: str, vehicle: int = 1) -> Path:
+def upload_start_until_landed(page, logs_dir, name: str, vehicle: int = 1, while_flying=None) -> Path:
     """The Fleet tab's flight of one vehicle (the tab open, the vehicle listed): Upload,
-    see it uploaded, Start, see it flying, then landed (screenshots `name`-flying and
-    `name`-landed); returns the one flight log written in `logs_dir`."""
+    see it uploaded, Start, see it flying (then while_flying(), if given), then landed
+    (screenshots `name`-flying and `name`-landed); returns the one flight log written
+    in `logs_dir`."""
     page.get_by_role("button", name="Upload").first.click()
     page.get_by_text("trajectory uploaded").first.wait_for(timeout=60_000)
     page.get_by_role("button", name="Start").first.click()
     page.get_by_text(f"Vehicle {vehicle}: flying").first.wait_for(timeout=FLIGHT_TIMEOUT_MS)
+    if while_flying is not None:
+        while_flying()
     screenshot(page, f"{name}-flying")
     page.get_by_text(f"Vehicle {vehicle}: landed").first.wait_for(timeout=FLIGHT_TIMEOUT_MS)
     screenshot(page, f"{name}-landed")

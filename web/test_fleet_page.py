@@ -76,8 +76,8 @@ def test_fleet_plan_routes_conflicts_and_the_slider_moving_every_ghost(serve, br
         page.goto(url)
         page.get_by_text("Connected").first.wait_for(timeout=PAGE_WAIT_MS)
         page.get_by_text("30 jobs, 2 obstacles").first.wait_for(timeout=PAGE_WAIT_MS)
-        page.get_by_role("tab", name="Plan").click()
-        page.get_by_role("button", name="Plan").click()
+        page.get_by_role("tab", name="Plan").click(timeout=PAGE_WAIT_MS)
+        page.get_by_role("button", name="Plan").click(timeout=PAGE_WAIT_MS)
         page.get_by_text(re.compile(r"Fleet plan accepted")).first.wait_for(timeout=PAGE_WAIT_MS)
         page.get_by_text(re.compile(r"conflicts? before deconfliction")).first.wait_for(timeout=PAGE_WAIT_MS)
 

@@ -66,7 +66,9 @@ def test_click_jobs_add_obstacle_plan_upload_fly(serve, page, tmp_path):
     # fly it: upload to the vehicle, start, flying, then landed
     page.get_by_role("tab", name="Fleet").click()
     page.get_by_text(re.compile(r"Vehicle 1: (idle|unknown)")).first.wait_for(timeout=60_000)
-    logs = [upload_start_until_landed(page, tmp_path / "logs", "fleet")]
+    # in flight, the position-error axis scales to its data: centimetres, not uPlot's 0..100 of zeros
+    logs = [upload_start_until_landed(page, tmp_path / "logs", "fleet",
+                                      while_flying=lambda: page.wait_for_function(ERROR_AXIS_FITS, timeout=60_000))]
 
     # replay the flight just recorded: open, scrub, play at 10x, pause
     page.get_by_role("tab", name="Replay").click()
@@ -89,6 +91,15 @@ def test_click_jobs_add_obstacle_plan_upload_fly(serve, page, tmp_path):
     page.get_by_role("button", name="Play").click()
     page.get_by_text(re.compile(r"t = [0-9.]+ s · vehicle 1: landed")).first.wait_for(timeout=60_000)
     page.get_by_role("button", name="Pause").click()
+
+
+# viser's uPlot testpoint: the Fleet tab's error chart has flown data (> 0) under a
+# y axis whose top holds the data and is at most 1 m
+ERROR_AXIS_FITS = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).some(({chart}) => {
+  if (!chart.series.some(s => s.label === 'vehicle 1')) return false;
+  const peak = Math.max(...Array.from(chart.data[1] || [0]));
+  return peak > 0 && chart.scales.y.max >= peak && chart.scales.y.max <= 1.0;
+})"""
 
 
 def following_middle_s(log) -> float:

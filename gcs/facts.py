@@ -4,6 +4,7 @@ firmware/shared/generate.py). Import the names here; never type the values again
 
 from __future__ import annotations
 
+import importlib.util
 import tomllib
 from pathlib import Path
 
@@ -11,6 +12,12 @@ SOURCE = Path(__file__).resolve().parents[1] / "firmware" / "shared" / "facts.to
 
 with open(SOURCE, "rb") as _f:
     FACTS: dict = tomllib.load(_f)
+
+# The generator's own reading of the vehicle tables (a set's `base`, the checks), so
+# both sides resolve them by one rule.
+_spec = importlib.util.spec_from_file_location("fc_shared_generate", SOURCE.with_name("generate.py"))
+_generate = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_generate)
 
 _mav, _traj, _acc = FACTS["mavlink"], FACTS["trajectory"], FACTS["acceptance"]
 _par, _uwb = FACTS["params"], FACTS["uwb"]
@@ -44,6 +51,9 @@ ROTOR_CONTROLS: tuple[str, ...] = tuple(_par["rotor_controls"])
 GAIN_SETS: dict[str, tuple[float, float, float, float]] = {
     g["name"]: (float(g["kp"]), float(g["kv"]), float(g["kr"]), float(g["kw"])) for g in _par["gain_sets"]}
 DEFAULT_GAIN_SET: str = _par["default_gain_set"]
+# {set: its vehicle table}: mass, inertia, rotors, motor, rotor control, LQR (facts.toml
+# [params.vehicles.*], `base` resolved); gcs.model.params builds VehicleParams of these.
+VEHICLES: dict[str, dict] = _generate.vehicles(_par)
 
 # Table 6.1 (m): the UWB anchors the SITL ranges to when a mission names none
 UWB_ANCHORS_TABLE_6_1: tuple[tuple[float, float, float], ...] = tuple(

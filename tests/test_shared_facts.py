@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gcs import facts
@@ -102,7 +103,80 @@ def test_a_bad_facts_file_fails_naming_the_key(tmp_path):
     assert not (tmp_path / "out" / "fc_shared.h").exists()
 
 
+@pytest.mark.parametrize("old, new, message", [
+    ("mass = 0.027", "mas = 0.027", "[params] vehicles.crazyflie2: keys"),
+    ('base = "crazyflie2"', 'base = "cf3"', "[params] vehicles.thesis.base: 'cf3' is no set before it"),
+    ('rotors = "x"', 'rotors = "h"', "[params] vehicles.crazyflie2.rotors: 'h' is not one of x, +"),
+])
+def test_a_bad_vehicle_table_fails_naming_the_key(tmp_path, old, new, message):
+    text = (REPO / "firmware" / "shared" / "facts.toml").read_text()
+    assert old in text
+    bad = tmp_path / "facts.toml"
+    bad.write_text(text.replace(old, new, 1))
+    r = _generate(tmp_path / "out", bad)
+    assert r.returncode == 1 and message in r.stderr, r.stderr
+    assert not (tmp_path / "out" / "fc_shared.h").exists()
+
+
 def test_custom_mode_decodes_by_the_shared_layout():
     word = (facts.MODES.index("hover") | (2 << facts.CUSTOM_MODE_LINK_LOST_SHIFT)
             | (1 << facts.CUSTOM_MODE_LANDED_SHIFT))
     assert dialect.decode_custom_mode(word) == {"mode": "hover", "link_lost": 2, "landed": True}
+
+
+VEHICLE_PROGRAM = r"""
+#include <stdio.h>
+#include "fc_params.h"
+static void row(const char *key, const float *v, int n) {
+    printf("\"%s\": [", key);
+    for (int i = 0; i < n; i++) printf("%s%.9g", i ? ", " : "", (double)v[i]);
+    printf("], ");
+}
+int main(int argc, char **argv) {
+    const fc_params *p = fc_params_by_name(argc > 1 ? argv[1] : "");
+    if (!p) return 2;
+    const float *m = &p->motor.R;
+    printf("{");
+    row("body", (const float[]){p->mass, p->gravity, p->arm, p->k_thrust, p->b_torque, p->omega_min,
+                                p->omega_max, p->pwm_c1, p->pwm_c2, p->rotor_wn, p->rotor_zeta, p->sat_eps}, 12);
+    row("inertia", p->inertia, 3);
+    row("drag", p->drag, 3);
+    row("motor", m, 8);
+    row("pid", &p->pid_rotor.k, 6);
+    row("mrac", &p->mrac_rotor.gamma_u, 5);
+    row("lqr_k", &p->lqr_k[0][0], 32);
+    row("lqri_k", &p->lqri_k[0][0], 48);
+    row("lqr_q", p->lqr_q, 8);
+    printf("\"ints\": [%d, %d, %u, %u]}\n", p->sat_n, (int)p->rotors, p->rotor_ctrl_ticks, p->tick_us);
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.parametrize("name", facts.PARAM_SETS)
+def test_the_core_flies_the_vehicle_numbers_python_reads(tmp_path, name):
+    """fc_params.c, compiled with the generated header, holds the float32 of every number
+    gcs.model.params has for the set (one table in facts.toml, no copy on either side)."""
+    from gcs.model.params import get_params
+
+    assert _generate(tmp_path).returncode == 0
+    (tmp_path / "v.c").write_text(VEHICLE_PROGRAM)
+    inc = REPO / "firmware" / "include"
+    subprocess.run(["cc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-I", str(tmp_path), "-I", str(inc),
+                    "-o", str(tmp_path / "v"), str(tmp_path / "v.c"), str(REPO / "firmware" / "src" / "fc_params.c")],
+                   check=True)
+    c = json.loads(subprocess.run([str(tmp_path / "v"), name], capture_output=True, text=True, check=True).stdout)
+    p = get_params(name)
+    f32 = lambda xs: np.ravel(np.asarray(xs, dtype=np.float64)).astype(np.float32).tolist()  # noqa: E731
+    same = lambda key, xs: f32(c[key]) == f32(xs)  # noqa: E731  (%.9g round-trips a float32)
+    # b = b/k * k: C's float32 product of the float32s, Python's double product (1 ulp)
+    assert c["body"] == pytest.approx(f32([p.mass, p.gravity, p.arm, p.k, p.b, p.omega_min, p.omega_max,
+                                           *p.duty_to_thrust, p.rotor_wn, p.rotor_zeta, p.thrust_margin]), rel=1e-7)
+    assert same("inertia", p.inertia_diag) and same("drag", p.drag_diag)
+    m = p.motor
+    assert same("motor", [m.R, m.J_plus, m.J_minus, m.b, m.Kt, m.Ke, m.L, m.U_max])
+    assert same("pid", list(p.rotor_pid.values())) and same("mrac", list(p.rotor_mrac.values()))
+    assert same("lqr_k", p.lqr["k"]) and same("lqri_k", p.lqr["ki"]) and same("lqr_q", p.lqr["q"])
+    assert c["ints"] == [p.inverted_thrust_order, ["x", "+"].index(p.configuration), 2, 1000]
+    assert p.rotor_control_h == 0.002

@@ -1,5 +1,7 @@
 /* Named parameter sets for the flight core. Every physical constant, gain and noise
- * level the core uses lives here; code never carries literals of its own.
+ * level the core uses lives here; code never carries literals of its own. The vehicle's
+ * numbers the ground shares (rigid body, rotors, motor, rotor control, LQR) come from
+ * firmware/shared/facts.toml ([params.vehicles.*], generated into fc_shared.h).
  * Sources: docs/THESIS.md ("Parameters"). */
 #ifndef FC_PARAMS_H
 #define FC_PARAMS_H
@@ -36,6 +38,8 @@ typedef enum { FC_ESTIMATOR_EKF = 0, FC_ESTIMATOR_PERFECT = 1 } fc_estimator_kin
 typedef struct {
     float k, ti, td, n, gamma, beta, u_min, u_max;
 } fc_pid_gains;
+/* The u bound of a PID whose output is not limited ("-" in Tables 4.1 and 5.1). */
+#define FC_PID_NO_LIMIT 1.0e9f
 
 /* Brushed DC rotor (2.41)-(2.47) with the direction-dependent inertia J+/J- (2.44),
  * Table A.2 (units as identified in the thesis), driven by U = d * battery voltage

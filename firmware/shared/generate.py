@@ -146,7 +146,94 @@ def _params(p: dict) -> list[str]:
            f"#define FC_SHARED_GAIN_SETS {{{rows}}}",
            f'#define FC_SHARED_DEFAULT_GAIN_SET "{default["name"]}"']
     out += [f"#define FC_SHARED_DEFAULT_GAIN_{k.upper()} {_c_float(default[k])}" for k in ("kp", "kv", "kr", "kw")]
+    return out + _vehicle_lines(p)
+
+
+# The keys of a vehicle table ([params.vehicles.NAME]; the sub-tables' keys in order).
+VEHICLE_KEYS = ("mass", "gravity", "inertia", "arm", "drag", "k_thrust", "b_torque", "rotors",
+                "omega_min", "omega_max", "pwm", "rotor_wn", "rotor_zeta", "sat_eps", "sat_n",
+                "rotor_ctrl_ticks", "tick_us", "motor", "rotor_pid", "rotor_mrac", "lqr")
+MOTOR_KEYS = ("R", "J_plus", "J_minus", "b", "Kt", "Ke", "L", "U_max")  # fc_dc_motor
+ROTOR_PID_KEYS = ("K", "Ti", "Td", "N", "gamma", "beta")  # fc_pid_gains, then the u bounds
+ROTOR_MRAC_KEYS = ("gamma_u", "gamma_y", "omega_m", "xi_m", "alpha")  # fc_mrac_params
+LQR_SHAPES = {"q": (8,), "qi": (12,), "r": (4,), "k": (4, 8), "ki": (4, 12)}
+ROTOR_LAYOUTS = {"x": "FC_ROTORS_X", "+": "FC_ROTORS_PLUS"}
+
+
+def vehicles(p: dict) -> dict[str, dict]:
+    """The vehicle tables by set, `base` resolved (its keys, replaced by the set's own),
+    each checked for its keys; in the order of params.sets."""
+    tables, out = p["vehicles"], {}
+    if list(tables) != _names(p, "sets"):
+        raise FactError(f"vehicles: the tables {list(tables)} are not the sets {p['sets']} in that order")
+    for name, own in tables.items():
+        base = own.get("base")
+        if base is not None and base not in out:
+            raise FactError(f"vehicles.{name}.base: {base!r} is no set before it")
+        v = {**(out[base] if base else {}), **{k: x for k, x in own.items() if k != "base"}}
+        if set(v) != set(VEHICLE_KEYS):
+            raise FactError(f"vehicles.{name}: keys {sorted(v)} are not {sorted(VEHICLE_KEYS)}")
+        for key, keys in (("motor", MOTOR_KEYS), ("rotor_pid", ROTOR_PID_KEYS), ("rotor_mrac", ROTOR_MRAC_KEYS),
+                          ("lqr", tuple(LQR_SHAPES))):
+            if not isinstance(v[key], dict) or tuple(v[key]) != keys:
+                raise FactError(f"vehicles.{name}.{key}: the keys {', '.join(keys)} in this order")
+        if v["rotors"] not in ROTOR_LAYOUTS:
+            raise FactError(f"vehicles.{name}.rotors: {v['rotors']!r} is not one of {', '.join(ROTOR_LAYOUTS)}")
+        out[name] = v
     return out
+
+
+def _c_floats(x, shape: tuple[int, ...], where: str) -> str:
+    """A brace initialiser of float32 literals of the given shape."""
+    if not isinstance(x, list) or len(x) != shape[0]:
+        raise FactError(f"{where}: {shape[0]} values")
+    if len(shape) == 1:
+        return "{" + ", ".join(_c_float(v) for v in x) + "}"
+    return "{" + ", ".join(_c_floats(row, shape[1:], where) for row in x) + "}"
+
+
+def _pair(x, where: str) -> list:
+    if not isinstance(x, list) or len(x) != 2:
+        raise FactError(f"{where}: two values")
+    return x
+
+
+def _c_b_torque(v: dict, where: str) -> str:
+    b = v["b_torque"]
+    if isinstance(b, dict):  # b/k: the float32 product as written (b = over_k * k)
+        if list(b) != ["over_k"]:
+            raise FactError(f"{where}.b_torque: a number or {{over_k = ...}}")
+        return f"({_c_float(b['over_k'])} * {_c_float(v['k_thrust'])})"
+    return _c_float(b)
+
+
+def _vehicle_initialiser(name: str, v: dict) -> str:
+    """Designated initialisers of fc_params (fc_params.h) for one vehicle table."""
+    w = f"vehicles.{name}"
+    lqr = v["lqr"]
+    fields = [f".{k} = {_c_float(v[k])}" for k in ("mass", "gravity", "arm", "k_thrust", "omega_min",
+                                                   "omega_max", "rotor_wn", "rotor_zeta", "sat_eps")]
+    fields += [f".inertia = {_c_floats(v['inertia'], (3,), w + '.inertia')}",
+               f".drag = {_c_floats(v['drag'], (3,), w + '.drag')}",
+               f".b_torque = {_c_b_torque(v, w)}",
+               f".rotors = {ROTOR_LAYOUTS[v['rotors']]}",
+               ".pwm_c1 = {}, .pwm_c2 = {}".format(*(_c_float(c) for c in _pair(v["pwm"], w + ".pwm"))),
+               f".sat_n = {_int(v, 'sat_n', 1, 8)}",
+               f".rotor_ctrl_ticks = {_int(v, 'rotor_ctrl_ticks', 1, 1000)}u",
+               f".tick_us = {_int(v, 'tick_us', 100, 100000)}u",
+               f".motor = {_c_floats([v['motor'][k] for k in MOTOR_KEYS], (8,), w + '.motor')}",
+               ".pid_rotor = {" + ", ".join(_c_float(v["rotor_pid"][k]) for k in ROTOR_PID_KEYS)
+               + ", -FC_PID_NO_LIMIT, FC_PID_NO_LIMIT}",
+               f".mrac_rotor = {_c_floats([v['rotor_mrac'][k] for k in ROTOR_MRAC_KEYS], (5,), w + '.rotor_mrac')}"]
+    for c_name, key in (("lqr_q", "q"), ("lqri_q", "qi"), ("lqr_r", "r"), ("lqr_k", "k"), ("lqri_k", "ki")):
+        fields.append(f".{c_name} = {_c_floats(lqr[key], LQR_SHAPES[key], f'{w}.lqr.{key}')}")
+    return f"#define FC_SHARED_VEHICLE_{_c_name(name)} \\\n    " + ", \\\n    ".join(fields)
+
+
+def _vehicle_lines(p: dict) -> list[str]:
+    out = ["/* Each set's vehicle numbers as designated initialisers of fc_params (fc_params.h:",
+           " * FC_PID_NO_LIMIT bounds the rotor PID's output, the actuator clips it). */"]
+    return out + [_vehicle_initialiser(name, v) for name, v in vehicles(p).items()]
 
 
 def _uwb(u: dict) -> list[str]:

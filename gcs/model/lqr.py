@@ -27,10 +27,12 @@ QI_5_2 = np.diag([1e4, 1e3, 1e2, 1e2, 1e2, 10.0, 10.0, 10.0, 1e5, 1e3, 1e3, 1e3]
 # (fc_rotor_ctrl.h, wn 80 rad/s): with 5.2's costs the roll/pitch loop crosses over at
 # 52 rad/s with 21 deg of phase margin (gcs.model.margins); torques punished 3x more
 # and the rates 10x less give 49 deg / 14 dB (LQR) and 43 deg (LQRi without its
-# integral). The firmware's default gains (fc_params.c lqr_k, lqri_k) are these at 1 kHz.
-R_DC = np.diag([1e3, 3e7, 3e7, 3e7])
-Q_DC = np.diag([1e4, 1e3, 1e2, 1e2, 1e2, 1.0, 1.0, 1.0])
-QI_DC = np.diag([1e4, 1e3, 1e2, 1e2, 1e2, 1.0, 1.0, 1.0, 1e5, 1e3, 1e3, 1e3])
+# integral). The costs and the firmware's default gains (fc_params lqr_k, lqri_k: these
+# at 1 kHz) are the parameter set's, firmware/shared/facts.toml [params.vehicles.*.lqr].
+_LQR_DC = get_params("crazyflie2").lqr
+R_DC = np.diag(_LQR_DC["r"])
+Q_DC = np.diag(_LQR_DC["q"])
+QI_DC = np.diag(_LQR_DC["qi"])
 COSTS = {"thesis-5.2": (Q_5_2, QI_5_2, R_5_2), "dc-rotors": (Q_DC, QI_DC, R_DC)}
 DEFAULT_COSTS = "dc-rotors"
 FIRMWARE_H = 0.001  # the core's tick
@@ -109,21 +111,21 @@ def param_overrides(params="crazyflie2", h: float = FIRMWARE_H, cost: str = DEFA
     return {f"{k}_k": ",".join(f"{v:.9g}" for v in g[k].ravel()) for k in g}
 
 
-def _c_float(v: float) -> str:
+def _toml_float(v: float) -> str:
     s = f"{v:.7g}"
-    return (s if any(c in s for c in ".e") else s + ".0") + "f"
+    return s if any(c in s for c in ".e") else s + ".0"
 
 
-def c_initialisers(params="crazyflie2", h: float = FIRMWARE_H, cost: str = DEFAULT_COSTS) -> str:
-    """The default gains as C initialisers for fc_params.c (regenerate with
-    `python -m gcs.model.lqr`); tests/model/test_lqr.py checks the firmware's against these."""
+def default_gain_rows(params="crazyflie2", h: float = FIRMWARE_H, cost: str = DEFAULT_COSTS) -> dict[str, list[str]]:
+    """The default gains, 7 significant digits, as the rows of facts.toml's
+    [params.vehicles.*.lqr] k and ki (regenerate with `python -m gcs.model.lqr`);
+    tests/model/test_lqr.py checks the parameter set's against these."""
     g = gains(params, h, cost)
-    out = []
-    for k in ("lqr", "lqri"):
+    out = {}
+    for key, k in (("k", "lqr"), ("ki", "lqri")):
         K = np.where(np.abs(g[k]) < 1e-9 * np.abs(g[k]).max(), 0.0, g[k])  # Riccati round-off
-        rows = ",\n        ".join("{" + ", ".join(_c_float(v) for v in row) + "}" for row in K)
-        out.append(f"    .{k}_k = {{\n        {rows}}},")
-    return "\n".join(out)
+        out[key] = ["[" + ", ".join(_toml_float(v) for v in row) + "]," for row in K]
+    return out
 
 
 def hover_thrust(params="crazyflie2") -> float:
@@ -131,4 +133,5 @@ def hover_thrust(params="crazyflie2") -> float:
 
 
 if __name__ == "__main__":
-    print(c_initialisers())
+    for key, rows in default_gain_rows().items():
+        print(f"{key} = [", *(f"    {r}" for r in rows), "]", sep="\n")

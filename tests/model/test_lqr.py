@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from gcs.model import lqr
+from gcs.model.params import PARAM_SETS, get_params
 from gcs.model.discretize import discretize
 
 
@@ -41,18 +43,15 @@ def test_linearisation_about_hover_matches_the_closed_form():
     assert np.allclose(A0, A1, atol=1e-5) and np.allclose(B0, B1, rtol=1e-5)
 
 
-def test_firmware_default_gains_are_the_scipy_gains():
-    """fc_params.c carries gcs.model.lqr's gains for the "dc-rotors" costs at 1 kHz
-    (printed by `python -m gcs.model.lqr`); test_lqr.c checks the C recursion reaches them."""
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[2] / "firmware" / "src" / "fc_params.c").read_text()
-    assert lqr.c_initialisers() in text
-    Q, QI, R = lqr.costs("dc-rotors")
-    for name, diag in (("lqr_q", Q), ("lqri_q", QI), ("lqr_r", R)):
-        line = next(ln for ln in text.splitlines() if ln.strip().startswith(f".{name} ="))
-        values = [float(v.strip().rstrip("f")) for v in line.split("{")[1].split("}")[0].split(",")]
-        assert np.allclose(values, np.diag(diag)), name
+@pytest.mark.parametrize("name", PARAM_SETS)
+def test_the_parameter_sets_default_gains_are_the_scipy_gains(name):
+    """facts.toml's [params.vehicles.*.lqr] (fc_params' lqr_k, lqri_k) carries
+    gcs.model.lqr's gains for the set's costs at 1 kHz, to the 7 digits printed by
+    `python -m gcs.model.lqr`; test_lqr.c checks the C recursion reaches them."""
+    table = get_params(name).lqr
+    expected = lqr.default_gain_rows(name)
+    for key in ("k", "ki"):
+        assert [("[" + ", ".join(lqr._toml_float(v) for v in row) + "],") for row in table[key]] == expected[key]
 
 
 def test_dc_rotor_costs_keep_the_attitude_loop_margins():

@@ -84,7 +84,8 @@ static void test_discretisation(void) {
 }
 
 /* Iterating (B.19) from S = Q converges to the DARE solution: the C recursion gives the
- * default gains that scipy computed (fc_params.c lqr_k, lqri_k) */
+ * default gains that scipy computed (the parameter set's lqr_k, lqri_k: facts.toml
+ * [params.vehicles.*.lqr]) */
 static void converge(const fc_params *p, int integral, float *K) {
     float x0[8] = {1, 0, 0, 0, 0, 0, 0, 0}, u0[4] = {p->mass * p->gravity, 0, 0, 0};
     float A[64], B[32], Ae[144], Be[48], Phi[144], Gam[48], S[144], S2[144];

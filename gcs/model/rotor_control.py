@@ -34,35 +34,46 @@ from gcs.model.dc_motor import static_gain, voltage_of_duty
 from gcs.model.params import DCMotor, get_params
 
 
-@dataclass(frozen=True)
-class RotorPidGains:
-    """Table 4.1 (K, Ti, Td, N, gamma, beta, h) with the actuator's voltage bounds."""
+# The parameter set whose tables the laws default to (facts.toml [params.vehicles.*]).
+_DEFAULT = get_params("crazyflie2")
 
-    K: float = 0.0015
-    Ti: float = 0.1
-    Td: float = 0.025
-    N: float = 100.0
-    gamma: float = 0.4
-    beta: float = 0.6
-    h: float = 0.002
+
+@dataclass(frozen=True, kw_only=True)
+class _RotorLaw:
+    """What both rotor-speed laws share: the sample period (the parameter set's rotor
+    control period, h = 0.002 s of Tables 4.1-4.2) and the actuator's voltage bounds
+    (U in [0, U(d = 1)], voltage_max(), 3.94 V at a full battery)."""
+
+    h: float = _DEFAULT.rotor_control_h
     u_min: float = 0.0
     u_max: float = 3.94
+
+
+@dataclass(frozen=True)
+class RotorPidGains(_RotorLaw):
+    """Table 4.1 (K, Ti, Td, N, gamma, beta; the parameter set's rotor_pid) with the
+    actuator's voltage bounds; printed_u_bounds quotes the thesis (see the erratum)."""
+
+    K: float = _DEFAULT.rotor_pid["K"]
+    Ti: float = _DEFAULT.rotor_pid["Ti"]
+    Td: float = _DEFAULT.rotor_pid["Td"]
+    N: float = _DEFAULT.rotor_pid["N"]
+    gamma: float = _DEFAULT.rotor_pid["gamma"]
+    beta: float = _DEFAULT.rotor_pid["beta"]
     printed_u_bounds: tuple[float, float] = (500.0, 4500.0)
 
 
 @dataclass(frozen=True)
-class MracParams:
-    """Table 4.2 (Gamma_u, Gamma_y, omega_m, xi_m) with alpha = 1 (see the erratum)."""
+class MracParams(_RotorLaw):
+    """Table 4.2 (Gamma_u, Gamma_y, omega_m, xi_m; the parameter set's rotor_mrac) with
+    alpha = 1 (see the erratum; printed_alpha quotes the thesis)."""
 
-    gamma_u: float = 1.8e-8
-    gamma_y: float = 1.6e-8
-    omega_m: float = 16.4
-    xi_m: float = 0.707
-    alpha: float = 1.0
+    gamma_u: float = _DEFAULT.rotor_mrac["gamma_u"]
+    gamma_y: float = _DEFAULT.rotor_mrac["gamma_y"]
+    omega_m: float = _DEFAULT.rotor_mrac["omega_m"]
+    xi_m: float = _DEFAULT.rotor_mrac["xi_m"]
+    alpha: float = _DEFAULT.rotor_mrac["alpha"]
     printed_alpha: float = 1780.0
-    h: float = 0.002
-    u_min: float = 0.0
-    u_max: float = 3.94
 
 
 def voltage_max(params="crazyflie2") -> float:

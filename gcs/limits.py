@@ -33,7 +33,7 @@ DEFAULT_ENDURANCE_S = 360.0  # a Crazyflie 2 on its stock 250 mAh battery: about
 LANDING_RESERVE_S = 30.0  # kept back from the endurance for the landing (and an aborted approach)
 MAX_ENDURANCE_S = 4000.0  # no flight outlasts one trajectory (MAX_TRAJECTORY_S)
 
-# ---- trajectories: the firmware's own bounds (firmware/include/fc_traj.h)
+# ---- trajectories: the firmware's own bounds (firmware/include/fc_piece.h)
 MAX_PIECE_DURATION_S = 3600.0  # FC_PIECE_MAX_DURATION
 MIN_PIECE_DURATION_S = 1.0e-6  # fc_piece_valid: shorter than the clock resolution
 MAX_TRAJECTORY_S = 4000.0  # FC_TRAJ_MAX_TOTAL_US (microsecond sums in uint32)

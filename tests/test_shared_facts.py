@@ -85,7 +85,7 @@ def test_the_generated_header_compiles_to_the_values_python_reads(tmp_path):
     assert c["capacity"] == acceptance.CAPACITY and c["hold"] == facts.HOLD
     assert (c["autopilot"], c["truth"], c["magic"]) == (dialect.AUTOPILOT_COMPID, dialect.TRUTH_COMPID,
                                                           dialect.EMERGENCY_MAGIC)
-    lim = acceptance.DEFAULT_LIMITS  # the acceptance limits of both sides (fc_traj.h names these)
+    lim = acceptance.DEFAULT_LIMITS  # the acceptance limits of both sides (fc_accept.h names these)
     assert c["limits"] == pytest.approx([lim.speed, lim.acceleration, lim.jerk, lim.snap, lim.yaw, lim.yaw_rate,
                                          lim.yaw_acceleration, *lim.volume_min, *lim.volume_max,
                                          acceptance.SCALE_MAX, lim.smooth_a, lim.smooth_h], rel=1e-7)

@@ -1,4 +1,4 @@
-/* Acceptance of trajectories: what the vehicle can fly (fc_traj.h, "acceptance").
+/* Acceptance of trajectories: what the vehicle can fly (fc_accept.h).
  *
  * Polynomial pieces (POLY7, the cubic Bezier (3.42)-(3.43) in the power basis) and the
  * sinusoid (3.44) are bounded on FC_ACCEPT_INTERVALS intervals each by the Taylor series
@@ -10,11 +10,12 @@
  * (3.39)-(3.40) exactly as fc_player steps it (held for duration / s of vehicle time:
  * the filter itself is not time-scaled), with the same Taylor bound of the filter state
  * between its steps. */
+#include "fc_accept.h"
+
 #include <math.h>
 #include <string.h>
 
 #include "fc_smooth.h"
-#include "fc_traj.h"
 
 #define NDER 8 /* derivatives 0..7 */
 
@@ -39,29 +40,11 @@ static int box_ok(fc_vec3 lo, fc_vec3 hi) {
            isfinite(hi.y) && isfinite(hi.z) && lo.x < hi.x && lo.y < hi.y && lo.z < hi.z;
 }
 
-int fc_traj_set_limits(fc_traj_mem *m, const fc_traj_limits *l) {
-    if (l == 0 || !box_ok(l->volume_min, l->volume_max) || !positive(l->speed) ||
-        !positive(l->acceleration) || !positive(l->jerk) || !positive(l->snap) ||
-        !positive(l->yaw) || !positive(l->yaw_rate) || !positive(l->yaw_acceleration) ||
-        !positive(l->smooth_a) || !(l->smooth_h >= 1.0e-3f) || !(l->smooth_h <= 1.0f)) {
-        return FC_ERR_INVALID;
-    }
-    m->limits = *l;
-    return FC_OK;
-}
-
-int fc_traj_set_volume(fc_traj_mem *m, fc_vec3 lo, fc_vec3 hi) {
-    fc_traj_limits l = m->limits;
-    l.volume_min = lo;
-    l.volume_max = hi;
-    return fc_traj_set_limits(m, &l);
-}
-
-int fc_traj_set_smoothing(fc_traj_mem *m, float a, float h) {
-    fc_traj_limits l = m->limits;
-    l.smooth_a = a;
-    l.smooth_h = h;
-    return fc_traj_set_limits(m, &l);
+int fc_traj_limits_valid(const fc_traj_limits *l) {
+    return l != 0 && box_ok(l->volume_min, l->volume_max) && positive(l->speed) &&
+           positive(l->acceleration) && positive(l->jerk) && positive(l->snap) &&
+           positive(l->yaw) && positive(l->yaw_rate) && positive(l->yaw_acceleration) &&
+           positive(l->smooth_a) && l->smooth_h >= 1.0e-3f && l->smooth_h <= 1.0f;
 }
 
 const char *fc_traj_rule_name(int rule) {
@@ -82,18 +65,6 @@ const char *fc_traj_rule_name(int rule) {
     case FC_RULE_YAW_ACCELERATION: return "yaw_acceleration";
     default: return "unknown";
     }
-}
-
-int fc_setpoint_finite(const fc_setpoint *s) {
-    const float v[] = {s->pos.x,  s->pos.y,  s->pos.z,  s->vel.x,  s->vel.y,    s->vel.z,
-                       s->acc.x,  s->acc.y,  s->acc.z,  s->jerk.x, s->jerk.y,   s->jerk.z,
-                       s->snap.x, s->snap.y, s->snap.z, s->yaw,    s->yaw_rate, s->yaw_acc};
-    for (unsigned i = 0; i < sizeof(v) / sizeof(v[0]); i++) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
-    }
-    return 1;
 }
 
 static int refuse(fc_traj_refusal *why, int rule, int piece, int axis, float value, float limit,
@@ -544,13 +515,4 @@ int fc_traj_check_pieces(const fc_traj_limits *lim, const fc_piece *pieces, uint
         tau_us = tau_end;
     }
     return rc;
-}
-
-int fc_traj_check_definition(const fc_traj_mem *m, float scale, const fc_setpoint *initial,
-                             fc_traj_refusal *why) {
-    if (m->status != FC_TRAJ_VALID || m->count == 0) {
-        return refuse(why, FC_RULE_BOUNDS, -1, 0, 0.0f, 0.0f, 0.0f, scale);
-    }
-    int rc = fc_traj_check_pieces(&m->limits, &m->pieces[m->offset], m->count, scale, initial, why);
-    return rc == FC_ERR_BOUNDS ? FC_ERR_INVALID : rc;
 }

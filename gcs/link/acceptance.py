@@ -1,5 +1,5 @@
 """The vehicle's trajectory acceptance on the ground: the same rules as the firmware
-(firmware/src/fc_accept.c, limits in firmware/include/fc_traj.h), applied to the
+(firmware/src/fc_accept.c, limits in firmware/include/fc_accept.h), applied to the
 ground's piece list (gcs.link.upload.Piece) before anything is uploaded.
 
 A trajectory is accepted only if every piece, over its whole duration, at the time

@@ -333,7 +333,7 @@ def verify(m: Mission, traj: Trajectory, order, job_times, rate_hz=100.0) -> dic
 
 
 def _firmware_check(traj: Trajectory) -> dict:
-    """Pieces and total within what the flight core accepts (firmware/include/fc_traj.h)."""
+    """Pieces and total within what the flight core accepts (firmware/include/fc_piece.h)."""
     shortest, longest = float(traj.durations.min()), float(traj.durations.max())
     ok = (limits.MIN_PIECE_DURATION_S <= shortest and longest <= limits.MAX_PIECE_DURATION_S
           and traj.duration <= limits.MAX_TRAJECTORY_S

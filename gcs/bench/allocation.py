@@ -56,7 +56,10 @@ def _pyvrp(dist, n_jobs, vehicles, cap, seconds, seed):
     m.add_vehicle_type(num_available=vehicles, **kw)
     for _ in range(n_jobs):
         m.add_client(m.add_location(x=0, y=0))
-    D = np.rint(dist * SCALE).astype(np.int64)
+    # the depot and the jobs: every vehicle takes off at the centre, so drop the V - 1
+    # duplicate take-off rows (kept, they would stand in for V - 1 of the jobs)
+    D = np.rint(dist[vehicles - 1:, vehicles - 1:] * SCALE).astype(np.int64)
+    assert len(D) == len(m.locations)
     locs = m.locations
     for i, a in enumerate(locs):
         for j, b in enumerate(locs):

@@ -15,11 +15,14 @@ and a route cap (the endurance less the landing reserve, `vehicle.endurance_s`):
 
   construction  cheapest insertion (jobs bound to a vehicle first, then the farthest
                 from any start), within the cap
+  annealing     ruin and recreate (SISR-like, compiled: gcs.planning.allocation_kernels):
+                remove strings of consecutive jobs from the routes of the jobs nearest a
+                random one, re-insert them one by one where the objective grows least,
+                accept by a cooling threshold on the lexicographic key folded into one
+                number; a fixed, seeded number of rounds (not a clock), so deterministic
   local search  relocate, swap and tail exchange (2-opt*) from the critical routes to
                 the others, then 2-opt and Or-opt inside every route, until nothing
-                improves (compiled: gcs.planning.allocation_kernels)
-  ruin and recreate  a seeded number of rounds: remove the jobs nearest a random one,
-                re-insert them cheapest-first, local search, keep if better
+                improves
   polish        each route re-ordered by the single-vehicle TSP with its start and end
                 (gcs.planning.tsp.solve: (3.31)-(3.35), exact up to 12 jobs), kept when
                 shorter
@@ -110,7 +113,7 @@ def _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed):
     scale = max(EPS, sum(_route_time(A, st[k], list(R[k, :L[k]]), en[k], rd[k])[1] - rd[k] for k in range(V)) / V)
     q = max(2, min(RUIN_MAX, len(jobs) // 4))
     return K.ruin_recreate(A, R, L, st, en, rd, cap, fixed, objective, nb, rounds, q, STRING_MAX, FOLD_WEIGHT,
-                           T_START * scale, T_END * scale, seed)
+                           SOFT_MAX, T_START * scale, T_END * scale, seed)
 
 
 def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, rounds, seed):
@@ -133,9 +136,9 @@ def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, round
         bad = -1 if longest <= cap + EPS else bad
     if bad >= 0:
         raise InfeasibleError(int(bad))
-    kept = _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed)
-    if objective == 1:
+    if objective == 1:  # from a balanced start, which keeps the annealing within the cap
         K.local_search(A, D, R, L, st, en, rd, cap, fixed, 0, 100_000)
+    kept = _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed)
     K.local_search(A, D, R, L, st, en, rd, cap, fixed, objective, 100_000)
     routes = [[int(u) for u in R[k, : L[k]]] for k in range(V)]
     routes = [_polish(A, travel, starts[k], routes[k], ends[k], ready[k]) for k in range(V)]
@@ -146,6 +149,7 @@ NEIGHBOURS = 30  # jobs near a ruin's pivot whose routes lose a string
 RUIN_MAX = 12  # jobs out per ruin, at most
 STRING_MAX = 6  # consecutive jobs out of one route, at most
 FOLD_WEIGHT = 0.1  # weight of the next key in the annealing's folded objective
+SOFT_MAX = 0  # the annealing's longest route: a (2^SOFT_MAX)-norm of the routes' times; 0: the max
 T_START, T_END = 0.01, 0.0002  # annealing temperatures, fractions of the mean route time
 
 

@@ -469,17 +469,39 @@ def _scalar(objective, w, dmax, fmax, travel):
 
 
 @njit(cache=True)
-def _others(done, final, ready, k):
-    """(latest done, latest final, total travel) of the routes other than k."""
-    dmax, fmax, travel = 0.0, 0.0, 0.0
+def _soft(agg, x, inv, nsq):
+    """agg joined with x: the max (nsq = 0), else a sum of (x inv)^(2^nsq) whose root
+    (`_root`) is a smooth max, which also pulls down the routes just below the longest."""
+    r = agg
+    if x == x:
+        if nsq == 0:
+            r = max(agg, x)
+        else:
+            y = x * inv
+            for _ in range(nsq):
+                y *= y
+            r = agg + y
+    return r
+
+
+@njit(cache=True)
+def _root(agg, inv, nsq):
+    r = agg
+    if nsq > 0:
+        r = agg ** (1.0 / 2 ** nsq) / inv
+    return r
+
+
+@njit(cache=True)
+def _others(done, final, ready, k, inv, nsq):
+    """(done, final) of the routes other than k joined by `_soft`, and their travel."""
+    dagg, fagg, travel = 0.0, 0.0, 0.0
     for l in range(len(done)):
-        if l == k:
-            continue
-        if done[l] == done[l] and done[l] > dmax:
-            dmax = done[l]
-        fmax = max(fmax, final[l])
-        travel += final[l] - ready[l]
-    return dmax, fmax, travel
+        if l != k:
+            dagg = _soft(dagg, done[l], inv, nsq)
+            fagg = _soft(fagg, final[l], inv, nsq)
+            travel += final[l] - ready[l]
+    return dagg, fagg, travel
 
 
 @njit(cache=True)
@@ -523,7 +545,7 @@ def _ruin(R, L, fixed, nb, pivot, q, lmax, route_of, pos_of, out):
 
 
 @njit(cache=True)
-def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, out, nout, far):
+def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far):
     """Insert the removed jobs one by one where the folded key grows least (a few
     positions blinked at random), in a random, far-first or near-first order; False
     when one fits nowhere within the cap."""
@@ -532,15 +554,13 @@ def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, out,
     for u in out[:nout][np.argsort(keys)]:
         bk, bg, bs, bd, bf = -1, -1, np.inf, 0.0, 0.0
         for k in range(len(L)):
-            od, of, ot = _others(done, final, ready, k)
+            od, of, ot = _others(done, final, ready, k, inv, nsq)
             for g in range(L[k] + 1):
                 d, f = _insert_delta(A, R, L, starts, ends, final, k, g, u)
                 if f > cap + EPS:
                     continue
-                dd = od
-                if d == d and d > od:
-                    dd = d
-                s = _scalar(objective, w, dd, max(of, f), ot + f - ready[k])
+                dd = _root(_soft(od, d, inv, nsq), inv, nsq) if objective == 0 else 0.0
+                s = _scalar(objective, w, dd, _root(_soft(of, f, inv, nsq), inv, nsq), ot + f - ready[k])
                 if s < bs and np.random.random() >= BLINK:
                     bk, bg, bs, bd, bf = k, g, s, d, f
         if bk < 0:
@@ -551,15 +571,15 @@ def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, out,
 
 
 @njit(cache=True)
-def _folded(A, R, L, starts, ends, ready, done, final, objective, w):
+def _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq):
     _all_times(A, R, L, starts, ends, ready, done, final)
     k0, k1, k2 = _key(done, final, ready, objective, -1, 0.0, 0.0, -1, 0.0, 0.0)
-    dmax, fmax, travel = _others(done, final, ready, -1)
-    return _scalar(objective, w, dmax, fmax, travel), k0, k1, k2
+    dagg, fagg, travel = _others(done, final, ready, -1, inv, nsq)
+    return _scalar(objective, w, _root(dagg, inv, nsq), _root(fagg, inv, nsq), travel), k0, k1, k2
 
 
 @njit(cache=True)
-def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters, q, lmax, w, t0, t1, seed):
+def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters, q, lmax, w, nsq, t0, t1, seed):
     """Simulated annealing over ruin (strings near a random job, `_ruin`) and recreate
     (`_recreate`): a new solution is accepted when its folded key is below the current
     one plus T ln(1/U), T cooling geometrically from t0 to t1 (a record-to-record
@@ -574,7 +594,9 @@ def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters
     for k in range(m):
         for p in range(L[k]):
             far[R[k, p]] = A[starts[k], R[k, p]]
-    cur, b0, b1, b2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w)
+    _all_times(A, R, L, starts, ends, ready, done, final)
+    inv = len(L) / max(EPS, np.sum(final - ready))  # the soft max on a scale near 1
+    cur, b0, b1, b2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq)
     Rb, Lb, Rc, Lc = R.copy(), L.copy(), R.copy(), L.copy()
     movable = np.empty(R.size, np.int64)
     nm = 0
@@ -592,9 +614,9 @@ def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters
         nout = _ruin(R, L, fixed, nb, movable[np.random.randint(len(movable))], np.random.randint(1, q + 1), lmax,
                      route_of, pos_of, out)
         _all_times(A, R, L, starts, ends, ready, done, final)
-        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, out, nout, far)
+        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far)
         if ok:
-            s, k0, k1, k2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w)
+            s, k0, k1, k2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq)
             ok = s < cur - temp * np.log(np.random.random())
         if not ok:
             R[:] = Rc

@@ -60,6 +60,9 @@ typedef struct {
     uint64_t now_us;      /* time of the last tick */
     uint32_t ticks;
     uint32_t aid_landings; /* landings commanded because aiding was lost */
+    float battery_v;       /* the last battery voltage fed (V; 0: none yet) */
+    int battery_low;       /* latched below FC_CORE_LOW_BATTERY_V until reboot */
+    uint32_t battery_landings; /* landings commanded because the battery was low */
     fc_traj_refusal refusal; /* why the last define or start of a trajectory was refused */
 } fc_core;
 
@@ -121,8 +124,23 @@ void fc_core_feed_rotor_speeds(fc_core *c, uint64_t t_us, const float omega[4],
  * fc_core_use_true_state(c, 1). */
 void fc_core_set_true_state(fc_core *c, const fc_state *truth);
 void fc_core_use_true_state(fc_core *c, int on);
+/* Low battery (issue 14). The vehicle decides, not the ground nor the simulator: a
+ * Crazyflie measures its own battery voltage and must land on its own with no link.
+ * Below FC_CORE_LOW_BATTERY_V the core latches "low" (a LiPo's voltage recovers a
+ * little at rest: no un-latching until reboot), lands where it is (the commander's
+ * landing, as the link-loss and aiding failsafes) and refuses arming and takeoff
+ * (FC_ERR_STATE). 3.06 V is 5 % of the charge on the SITL's linear 1S model (3.0 V
+ * empty, 4.2 V full: sitl_battery.c), about 20 s of hover: a landing from 2.5 m at
+ * land_speed 0.5 m/s takes 5 s, and the manoeuvres of a 360 s mission
+ * (vehicle.endurance_s) still end before it. A named define beside the other
+ * failsafe limits (FC_CORE_AID_LOST_LAND_US) rather than in the parameter sets:
+ * it is a property of the battery, not of the airframe or the gains. */
+#define FC_CORE_LOW_BATTERY_V 3.06f
+void fc_core_feed_battery(fc_core *c, uint64_t t_us, float volts);
+int fc_core_battery_low(const fc_core *c);
 
 /* ---- commands ---- */
+/* Refused (FC_ERR_STATE) while the battery is low, as takeoff is. */
 int fc_core_arm(fc_core *c, uint64_t now_us);
 int fc_core_disarm(fc_core *c, uint64_t now_us);
 /* Climb `height` metres above the current position in `duration` s (<= 0: from

@@ -54,7 +54,7 @@ if(FC_HAVE_SANITIZERS)
   foreach(test_source ${SITL_TESTS})
     get_filename_component(test_name ${test_source} NAME_WE)
     add_executable(${test_name}_asan ${test_source} sitl_physics.c sitl_sensors.c sitl_upload.c
-                   sitl_frames.c ${FC_CORE_SOURCES})
+                   sitl_frames.c sitl_battery.c ${FC_CORE_SOURCES})
     add_dependencies(${test_name}_asan gcs_mavlink fc_shared)
     target_include_directories(${test_name}_asan PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                ${CMAKE_CURRENT_SOURCE_DIR}/../include ${CMAKE_CURRENT_SOURCE_DIR}/../tests)

@@ -123,6 +123,10 @@ void sitl_handle_command(sitl *s, const mavlink_message_t *rx) {
     int rc;
     switch (c.command) {
     case MAV_CMD_COMPONENT_ARM_DISARM:
+        if (c.param1 > 0.5f && fc_core_battery_low(&s->core)) {
+            deny(s, rx, c.command, "low battery: arming refused");
+            break;
+        }
         if (c.param1 > 0.5f) {
             rc = fc_core_arm(&s->core, now);
         } else if (c.param2 == EMERGENCY_MAGIC) {
@@ -138,6 +142,10 @@ void sitl_handle_command(sitl *s, const mavlink_message_t *rx) {
         if (isnan(c.param7)) c.param7 = TAKEOFF_DEFAULT_HEIGHT_M; /* NaN: "the default" (MAVSDK, PX4) */
         if (!isfinite(c.param7) || c.param7 < 0.0f || c.param7 > TAKEOFF_MAX_HEIGHT_M) {
             deny(s, rx, c.command, "takeoff: height (param7) not in 0..10 m");
+            break;
+        }
+        if (fc_core_battery_low(&s->core)) {
+            deny(s, rx, c.command, "low battery: takeoff refused");
             break;
         }
         rc = fc_core_takeoff(&s->core, now, c.param7, 0.0f);

@@ -54,6 +54,10 @@ static void feed_sample(sitl *s, const sitl_sample *m) {
     }
 }
 
+void sitl_feed_battery(sitl *s, uint64_t t) {
+    fc_core_feed_battery(&s->core, t, (float)(sitl_battery_mv(&s->battery) * 1e-3));
+}
+
 void sitl_sense_and_feed(sitl *s, uint64_t t) {
     sitl_sensors *se = &s->sens;
     const uint64_t k = s->sim_us / 1000u; /* tick index */
@@ -61,6 +65,7 @@ void sitl_sense_and_feed(sitl *s, uint64_t t) {
     sitl_sense_imu(se, &s->bp, &s->body, g, a);
     fc_core_feed_imu(&s->core, t, sitl_fv(g), sitl_fv(a));
     feed_rotors(s, t);
+    sitl_feed_battery(s, t);
     if (se->set == SITL_SENSORS_PERFECT) {
         sitl_feed_truth(s);
         return;

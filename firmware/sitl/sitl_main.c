@@ -3,7 +3,7 @@
  *
  *   sitl --id N --remote-port P [--port P] [--sensors S] [--params NAME]
  *        [--home X,Y,Z] [--seed K] [--key-file F] [--telemetry-hz H]
- *        [--clock-offset-us T] [--lockstep] [--free-run S]
+ *        [--clock-offset-us T] [--lockstep] [--free-run S] [--battery-fraction F]
  *
  * Frames go to 127.0.0.1:remote-port (the bridge) and are read from --port (0: any
  * free port). Every 1 ms tick: RK4 physics step, sensor samples, fc_core_tick, motor
@@ -129,6 +129,7 @@ static int init_vehicle(sitl *s, int set) {
     s->bp.duty = s->core.motors.pwm; /* DC rotors run on the core's PWM output */
     sitl_rng_seed(&s->rotor_rng, s->o.seed * 104729u + (uint64_t)s->o.id);
     sitl_body_init(&s->body, s->o.home);
+    sitl_battery_init(&s->battery, &s->bp, s->o.battery_fraction);
     sitl_sensors_init(&s->sens, (sitl_sensor_set)set, s->params, s->o.seed * 7919u + (uint64_t)s->o.id);
     if (s->o.anchors) { /* before the sensor options, which name anchors by number */
         char err[160];
@@ -154,6 +155,7 @@ static int init_vehicle(sitl *s, int set) {
      * handles frames before any time is granted) must see the vehicle on its pad,
      * not at the origin */
     if (set == SITL_SENSORS_PERFECT) sitl_feed_truth(s);
+    sitl_feed_battery(s, sitl_vehicle_us(s)); /* a low battery refuses the first ARM */
     return 0;
 }
 

@@ -15,7 +15,19 @@ void sitl_usage(void) {
             "usage: sitl --id N --remote-port P [--port P] [--sensors perfect|uwb-toa|uwb-tdoa|"
             "mocap|flow-laser|flow-laser+uwb-toa|mocap-cameras] [--params crazyflie2|thesis] [--home X,Y,Z]\n"
             "            [--seed K] [--anchors X,Y,Z;...] [--key-file F] [--telemetry-hz H] [--clock-offset-us T] [--lockstep] [--volume B] "
-            "[--free-run S]\n");
+            "[--free-run S]\n            [--battery-fraction F]\n");
+}
+
+/* --battery-fraction F (also --param battery_fraction=F): a number in [0, 1]. */
+static int parse_fraction(const char *v, double *out) {
+    char *end = 0;
+    double f = strtod(v, &end);
+    if (end == v || *end || !(f >= 0.0 && f <= 1.0)) {
+        fprintf(stderr, "sitl: --battery-fraction wants a number in [0, 1], got %s\n", v);
+        return -1;
+    }
+    *out = f;
+    return 0;
 }
 
 int sitl_parse_args(sitl_options *o, int argc, char **argv) {
@@ -25,6 +37,7 @@ int sitl_parse_args(sitl_options *o, int argc, char **argv) {
     o->params = "crazyflie2";
     o->telemetry_hz = 50.0;
     o->seed = 1;
+    o->battery_fraction = 1.0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : 0;
@@ -77,6 +90,7 @@ int sitl_parse_args(sitl_options *o, int argc, char **argv) {
             if (o->n_overrides >= 16) { fprintf(stderr, "sitl: too many --param\n"); return -1; }
             o->param_overrides[o->n_overrides++] = v;
         }
+        else if (!strcmp(a, "--battery-fraction")) { NEED(); if (parse_fraction(v, &o->battery_fraction)) return -1; }
         else if (!strcmp(a, "--lockstep")) { o->lockstep = 1; }
         else if (!strcmp(a, "--crtp-port")) { NEED(); o->crtp = 1; o->crtp_port = atoi(v); }
         else if (!strcmp(a, "--home")) {
@@ -271,6 +285,11 @@ int sitl_configure_params(sitl *s) {
     }
     s->param_set = *named;
     for (int i = 0; i < s->o.n_overrides; i++) {
+        /* the SITL's own option through the ground's --param overrides (gcs.sitl) */
+        if (!strncmp(s->o.param_overrides[i], "battery_fraction=", 17)) {
+            if (parse_fraction(s->o.param_overrides[i] + 17, &s->o.battery_fraction)) return 2;
+            continue;
+        }
         if (sitl_is_est_option(s->o.param_overrides[i])) {
             if (s->n_est_options < 24) s->est_options[s->n_est_options++] = s->o.param_overrides[i];
             continue;

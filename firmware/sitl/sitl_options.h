@@ -26,6 +26,7 @@ typedef struct {
     int n_overrides;
     int crtp, crtp_port; /* --crtp-port P: CRTP over UDP (sitl_crtp.h) */
     const char *anchors; /* --anchors X,Y,Z;...: the UWB anchors (NULL: Table 6.1) */
+    double battery_fraction; /* --battery-fraction F: the charge at boot, 0..1 (1: full) */
 } sitl_options;
 
 struct sitl;

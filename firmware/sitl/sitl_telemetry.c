@@ -340,7 +340,7 @@ static void send_status(sitl *s) {
     ss.battery_remaining = (int8_t)(100.0 * frac);
     ss.drop_rate_comm = 0;
     ss.errors_comm = (uint16_t)(s->frames_bad > 65535u ? 65535u : s->frames_bad);
-    fill_sensor_bits(s, &ss, mv >= 3300);
+    fill_sensor_bits(s, &ss, !fc_core_battery_low(&s->core));
     mavlink_msg_sys_status_encode_chan((uint8_t)s->o.id, COMP_AUTOPILOT, MAVLINK_COMM_0, &m, &ss);
     sitl_send_msg(s, &m);
     mavlink_battery_status_t bs;
@@ -375,6 +375,18 @@ static void send_rotor_estimate(sitl *s) {
     }
 }
 
+
+/* The core's low-battery latch, once: it lands (when in the air) and refuses ARM and
+ * TAKEOFF from now on (fc_core.h FC_CORE_LOW_BATTERY_V). */
+static void report_battery(sitl *s) {
+    if (s->battery_reported || !fc_core_battery_low(&s->core)) return;
+    s->battery_reported = 1;
+    char text[50];
+    snprintf(text, sizeof(text), "low battery: %s (%.2f V, %d%%)",
+             s->core.battery_landings > 0 ? "landing" : "arming refused", (double)s->core.battery_v,
+             (int)(100.0 * sitl_battery_fraction(&s->battery)));
+    sitl_statustext(s, MAV_SEVERITY_WARNING, text);
+}
 
 /* The commander held its last good setpoint instead of a non-finite one: say so. */
 static void report_setpoint_faults(sitl *s) {
@@ -416,6 +428,7 @@ void sitl_telemetry_tick(sitl *s) {
     if (k % STATUS_PERIOD_TICKS == 0) send_status(s);
     if (k % STATUS_PERIOD_TICKS == STATUS_PERIOD_TICKS / 2) send_rotor_estimate(s); /* between two */
     if (k % HEARTBEAT_PERIOD_TICKS == 0 && mode == s->last_mode) sitl_send_heartbeat(s);
+    report_battery(s);
     sitl_report_mode(s);
     report_setpoint_faults(s);
     sitl_flush_out(s);

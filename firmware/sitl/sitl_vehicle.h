@@ -67,6 +67,7 @@ typedef struct sitl {
         uint8_t result;
     } last_cmd;
     sitl_battery battery;
+    int battery_reported; /* the low-battery STATUSTEXT went out */
     uint32_t status_gated;    /* gated measurements at the last ESTIMATOR_STATUS */
     const char *est_options[24]; /* estimator and sensor options, applied after init */
     int n_est_options;

@@ -152,6 +152,31 @@ void fc_core_feed_rotor_speeds(fc_core *c, uint64_t t_us, const float omega[4],
 
 void fc_core_set_true_state(fc_core *c, const fc_state *truth) { c->truth = *truth; }
 
+void fc_core_feed_battery(fc_core *c, uint64_t t_us, float volts) {
+    (void)t_us;
+    if (!isfinite(volts) || volts <= 0.0f) {
+        return; /* no measurement */
+    }
+    c->battery_v = volts;
+    if (volts < FC_CORE_LOW_BATTERY_V) {
+        c->battery_low = 1;
+    }
+}
+
+int fc_core_battery_low(const fc_core *c) { return c->battery_low; }
+
+/* Low battery while in the air: land where it is (a takeoff in progress lands from
+ * where it got to). Retried every tick until the commander accepts. */
+static void battery_failsafe(fc_core *c, uint64_t now_us) {
+    fc_mode m = c->commander.mode;
+    if (!c->battery_low || (m != FC_MODE_TAKEOFF && m != FC_MODE_HOVER && m != FC_MODE_FOLLOW)) {
+        return;
+    }
+    if (fc_core_land(c, now_us, 0.0f) == FC_OK) {
+        c->battery_landings++;
+    }
+}
+
 void fc_core_use_true_state(fc_core *c, int on) { c->use_truth = on != 0; }
 
 static fc_vec3 current_position(const fc_core *c) {
@@ -159,6 +184,9 @@ static fc_vec3 current_position(const fc_core *c) {
 }
 
 int fc_core_arm(fc_core *c, uint64_t now_us) {
+    if (c->battery_low) {
+        return FC_ERR_STATE;
+    }
     return fc_commander_arm(&c->commander, &c->traj, current_position(c), now_us);
 }
 
@@ -182,7 +210,7 @@ int fc_core_aided(const fc_core *c) {
 int fc_core_takeoff(fc_core *c, uint64_t now_us, float height, float duration) {
     /* Never leave the floor on the IMU alone: with no live aiding the estimate is dead
      * reckoning from the first instant (it drifts a metre in seconds). */
-    if (!fc_core_aided(c)) {
+    if (!fc_core_aided(c) || c->battery_low) {
         return FC_ERR_STATE;
     }
     int rc = fc_commander_takeoff(&c->commander, current_position(c), height, duration, now_us);
@@ -275,6 +303,7 @@ void fc_core_tick(fc_core *c, uint64_t now_us) {
         c->state.omega = fc_vec3_sub(c->imu_gyro, c->ahrs.bias);
         aiding_failsafe(c, now_us);
     }
+    battery_failsafe(c, now_us);
     fc_commander_update(&c->commander, &c->traj, c->state.pos, now_us);
     const float h = (float)p->tick_us * 1.0e-6f;
     if (!fc_commander_flying(&c->commander)) {

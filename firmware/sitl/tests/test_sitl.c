@@ -6,6 +6,7 @@
 
 #include "gcs/mavlink.h"
 #include "harness.h"
+#include "sitl_battery.h"
 #include "sitl_frames.h"
 #include "sitl_physics.h"
 #include "sitl_sensors.h"
@@ -276,7 +277,96 @@ static void test_sensor_noise_statistics(void) {
     CHECK_NEAR(sqrt(sum2 / n), 0.08, 0.003);
 }
 
+/* The battery (issue 14): a level hover at the airframe's hover speed empties a full
+ * charge in 6-7 minutes (the calibration, sitl_battery.c), the voltage falls from 4.2 V
+ * to 3.0 V, a fraction at boot is honoured, and the same total thrust spread unevenly
+ * over the rotors (as when tilting to manoeuvre) drains faster than hover. */
+static void test_battery_hover_endurance_and_manoeuvre_drain(void) {
+    sitl_body_params bp = bp_default();
+    sitl_battery full, man;
+    sitl_battery_init(&full, &bp, 1.0);
+    CHECK_NEAR(sitl_battery_mv(&full), 4200.0, 1e-9);
+    sitl_body b;
+    sitl_body_init(&b, (double[3]){0, 0, 1});
+    double w = hover_speed(&bp);
+    for (int i = 0; i < 4; i++) b.x[SITL_R + i] = w;
+    int ticks = 0;
+    while (sitl_battery_fraction(&full) > 0.0 && ticks < 1000000) {
+        sitl_battery_drain(&full, &bp, &b, 1e-3);
+        ticks++;
+    }
+    double endurance_s = ticks * 1e-3;
+    CHECK(endurance_s >= 360.0 && endurance_s <= 420.0);
+    CHECK_NEAR(sitl_battery_mv(&full), 3000.0, 1e-9);
+    CHECK(full.efficiency > 0.2 && full.efficiency < 0.6); /* coreless brushed motors */
+    sitl_battery_init(&man, &bp, 0.5);
+    CHECK_NEAR(sitl_battery_fraction(&man), 0.5, 1e-12);
+    CHECK_NEAR(sitl_battery_mv(&man), 3600.0, 1e-9);
+    /* the same thrust sum(k w^2), two rotors faster: more power (w^3 is convex in w^2) */
+    sitl_battery hover, tilt;
+    sitl_battery_init(&hover, &bp, 1.0);
+    sitl_battery_init(&tilt, &bp, 1.0);
+    sitl_body bt = b;
+    bt.x[SITL_R + 0] = bt.x[SITL_R + 1] = w * sqrt(1.3);
+    bt.x[SITL_R + 2] = bt.x[SITL_R + 3] = w * sqrt(0.7);
+    sitl_battery_drain(&hover, &bp, &b, 1.0);
+    sitl_battery_drain(&tilt, &bp, &bt, 1.0);
+    CHECK(tilt.energy_j > hover.energy_j * 1.01);
+    CHECK_NEAR(hover.energy_j, sitl_battery_hover_w(&hover, &bp), 1e-9);
+}
+
+/* The core's low-battery latch (fc_core.h FC_CORE_LOW_BATTERY_V): in the air it lands
+ * where it is, once; arming and takeoff are refused from then on, and a voltage that
+ * recovers does not un-latch it. The true state follows the setpoint (no physics). */
+static void test_core_low_battery_lands_and_refuses_arming(void) {
+    static fc_core core; /* large */
+    fc_core_init(&core, fc_params_crazyflie2());
+    fc_core_use_true_state(&core, 1);
+    fc_state st;
+    memset(&st, 0, sizeof(st));
+    st.q.w = 1.0f;
+    st.pos = fc_vec3_make(0.4f, -0.2f, 0.0f);
+    fc_core_set_true_state(&core, &st);
+    fc_core_feed_battery(&core, 0, 3.9f);
+    CHECK(!fc_core_battery_low(&core));
+    CHECK(fc_core_arm(&core, 0) == FC_OK);
+    CHECK(fc_core_takeoff(&core, 0, 1.0f, 0.0f) == FC_OK);
+    uint64_t t = 0;
+    for (int i = 0; i < 6000 && fc_core_mode(&core) != FC_MODE_HOVER; i++) {
+        t += 1000u;
+        st.pos = fc_core_setpoint(&core)->pos;
+        fc_core_set_true_state(&core, &st);
+        fc_core_heartbeat(&core, t); /* the link is alive: no link-loss failsafe */
+        fc_core_tick(&core, t);
+    }
+    CHECK(fc_core_mode(&core) == FC_MODE_HOVER);
+    fc_core_feed_battery(&core, t, 3.05f);
+    t += 1000u;
+    fc_core_tick(&core, t);
+    CHECK(fc_core_battery_low(&core));
+    CHECK(fc_core_mode(&core) == FC_MODE_LANDING);
+    const fc_setpoint *sp = fc_core_setpoint(&core);
+    CHECK_NEAR(sp->pos.x, 0.4, 1e-3); /* where it is */
+    CHECK_NEAR(sp->pos.y, -0.2, 1e-3);
+    fc_core_feed_battery(&core, t, 3.3f); /* recovers at lower load: still low */
+    for (int i = 0; i < 8000 && fc_core_mode(&core) != FC_MODE_IDLE; i++) {
+        t += 1000u;
+        st.pos = fc_core_setpoint(&core)->pos;
+        fc_core_set_true_state(&core, &st);
+        fc_core_heartbeat(&core, t); /* the link is alive: no link-loss failsafe */
+        fc_core_tick(&core, t);
+    }
+    CHECK(fc_core_mode(&core) == FC_MODE_IDLE);
+    CHECK(core.battery_landings == 1u);
+    CHECK(fc_core_battery_low(&core));
+    CHECK(fc_core_arm(&core, t) == FC_ERR_STATE);
+    CHECK(fc_core_takeoff(&core, t, 1.0f, 0.0f) == FC_ERR_STATE);
+    fc_core_feed_battery(&core, t, NAN); /* not a measurement: ignored */
+    CHECK_NEAR(core.battery_v, 3.3, 1e-6);
+}
+
 TEST_MAIN("sitl", test_rests_on_floor_with_motors_off, test_falls_and_lands_without_going_through,
           test_hover_equilibrium_and_lift_off, test_rotor_lag_time_constant,
           test_torque_signs_x_configuration, test_frames, test_crc32_matches_zlib,
-          test_upload_atomic, test_refused_upload_changes_nothing, test_sensor_noise_statistics)
+          test_upload_atomic, test_refused_upload_changes_nothing, test_sensor_noise_statistics,
+          test_battery_hover_endurance_and_manoeuvre_drain, test_core_low_battery_lands_and_refuses_arming)

@@ -13,15 +13,18 @@ started in sync, and land.
                   over all vehicles' frames during the flight
     start_skew_ms spread of the instants the vehicles started the trajectory at, on
                   CLOCK_MONOTONIC (as gcs fly reports it)
-    ui_frames_per_s  the page's telemetry consumer driven in this process on the real
-                  fleet's subscriptions: gcs.ui.telemetry_feed.TelemetryFeed (what the
-                  Fleet tab of `gcs serve` runs) with a VehicleView per vehicle on a
-                  viser server of its own (loopback, no browser: the scene updates are
-                  made and queued as for the page; drawing pixels is the browser's and
-                  `gcs bench ui` measures that), drawn at the page's TELEMETRY_HZ.
+    ui_frames_per_s  the page's telemetry consumer on a fleet's real subscriptions, in a
+                  process of its own connected to the router (as `gcs serve --connect`):
+                  gcs.ui.telemetry_feed.TelemetryFeed (what the Fleet tab runs) with a
+                  VehicleView per vehicle on a viser server of its own (loopback, no
+                  browser: the scene updates are made and queued as for the page;
+                  drawing pixels is the browser's and `gcs bench ui` measures that),
+                  drawn at the page's TELEMETRY_HZ.
                   received: estimate ODOMETRY frames that entered the page's state,
                   per vehicle and second of the flight window; drawn: draws that showed
-                  a new estimate, per vehicle and second; lost: frames the stamping
+                  a new estimate, per vehicle and second (draws_per_s: steps; a starved
+                  machine draws less often, never drops a frame; draw_step_cpu_ms: the
+                  CPU time of one step over all vehicles); lost: frames the stamping
                   subscriber (its own session) saw during the window that never
                   reached the page's state (matched by vehicle and time_usec);
                   min and mean over the vehicles
@@ -46,6 +49,8 @@ TARGETS = {"vehicles": 20, "loss": 0.0, "latency_p99_ms": 5.0, "start_skew_ms": 
 def add_arguments(p) -> None:
     p.add_argument("--vehicles", type=int, default=20, help="SITL vehicles (default 20, at most 50)")
     p.add_argument("--telemetry-hz", type=float, default=50.0, help="telemetry rate of each vehicle (default 50)")
+    p.add_argument("--no-ui", action="store_true",
+                   help="leave the page's telemetry consumer out (ui_frames_per_s null): the link figures without its CPU")
 
 
 def _start_router(port: int):
@@ -60,62 +65,58 @@ def _start_router(port: int):
 
 
 class _PageFeed:
-    """The page's telemetry consumer (gcs.ui.telemetry_feed) on the fleet, drawing into
-    VehicleViews of a viser server of its own at the page's rate, until close()."""
+    """The page's telemetry consumer in a process of its own (python -m
+    gcs.ui.telemetry_feed: a routed fleet session as `gcs serve --connect` opens, the
+    Fleet tab's feed and VehicleViews), so that its work does not share this process'
+    interpreter with the stamping subscriber whose latencies are the link's."""
 
-    def __init__(self, fleet, ids):
-        import viser
+    def __init__(self, endpoint: str, ids):
+        import tempfile
 
-        from gcs.ui.fleet_panel import TELEMETRY_HZ
-        from gcs.ui.telemetry_feed import TelemetryFeed
-        from gcs.ui.vehicle_view import VehicleView
+        from gcs.sitl import REPO, _read_ready
 
-        import rich
-
-        rich.reconfigure(stderr=True)  # viser's banner and "Server stopped": stdout is the --json document's
-        self.hz = TELEMETRY_HZ
-        self.server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        self.feed = TelemetryFeed(keep_stamps=True)
-        self.views = {}
-        for i, vid in enumerate(ids):
-            self.feed.add(vid, fleet.vehicle(vid))
-            self.views[vid] = VehicleView(self.server, f"vehicle-{vid}", i)
-        self.marks = {}
-        self._stop = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name="bench-page-feed", daemon=True)
-        self.thread.start()
-
-    def _loop(self) -> None:
-        period = 1.0 / self.hz
-        while not self._stop.is_set():
-            t0 = time.monotonic()
-            self.feed.draw(self.views)
-            self._stop.wait(max(0.0, period - (time.monotonic() - t0)))
+        self.out = os.path.join(tempfile.mkdtemp(prefix="gcs-bench-page-"), "page.json")
+        env = dict(os.environ)
+        env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+        self.proc = subprocess.Popen([sys.executable, "-m", "gcs.ui.telemetry_feed", "--connect", endpoint,
+                                      "--ids", ",".join(map(str, ids)), "--out", self.out],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+        _read_ready(self.proc, "the page's telemetry consumer", timeout=60.0)
 
     def mark(self, name: str) -> None:
-        self.marks[name] = {vid: f.drawn for vid, f in self.feed.feeds.items()}
+        self.proc.stdin.write(f"{name}\n".encode())
+        self.proc.stdin.flush()
 
     def figures(self, seen: dict, window_s: float) -> dict:
         """seen: vehicle id -> time_usec of the estimate frames stamped in the window."""
-        got = {vid: len(seen.get(vid, set()) & f.stamps) for vid, f in self.feed.feeds.items()}
-        lost = sum(len(seen.get(vid, set()) - f.stamps) for vid, f in self.feed.feeds.items())
-        drawn = {vid: self.marks["end"][vid] - self.marks["start"][vid] for vid in self.feed.feeds}
+        import json
+
+        self.close()
+        with open(self.out) as f:
+            doc = json.load(f)
+        stamps = {int(v): set(ts) for v, ts in doc["stamps"].items()}
+        got = {vid: len(seen.get(vid, set()) & st) for vid, st in stamps.items()}
+        lost = sum(len(seen.get(vid, set()) - st) for vid, st in stamps.items())
         rx = [got[v] / window_s for v in sorted(got)]
-        dr = [drawn[v] / window_s for v in sorted(drawn)]
-        return {"vehicles": len(rx), "draw_hz": self.hz, "lost": lost,
+        dr = [doc["drawn"][str(v)] / window_s for v in sorted(got)]
+        return {"vehicles": len(rx), "draw_hz": doc["draw_hz"], "draws_per_s": doc["draws_per_s"],
+                "draw_step_cpu_ms": doc["draw_step_cpu_ms"], "lost": lost,
                 "received": {"min": min(rx), "mean": sum(rx) / len(rx)},
                 "drawn": {"min": min(dr), "mean": sum(dr) / len(dr)}}
 
     def close(self) -> None:
-        """Stops drawing (the counts stay for figures()); twice is once."""
-        if self._stop.is_set():
-            return
-        self._stop.set()
-        self.thread.join(5.0)
-        self.feed.draw(self.views)  # the frames still queued
-        for f in self.feed.feeds.values():
-            f.close()
-        self.server.stop()
+        """Ends the window (if not yet) and waits for the consumer; twice is once."""
+        if self.proc.poll() is None:
+            try:
+                self.mark("end")
+                self.proc.stdin.close()
+            except OSError:
+                pass
+            try:
+                self.proc.wait(60)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
 
 
 class _Stamps:
@@ -244,9 +245,8 @@ def run(args) -> dict:
         # latency, not the wait behind the fleet's parsing of every frame
         stamp_session = transport.open_session(connect=[sim.endpoint], routed=True)
         stamps = _Stamps(stamp_session, sim.sitls)
-        page = _PageFeed(fleet, sim.ids)
+        page = None if getattr(args, "no_ui", False) else _PageFeed(sim.endpoint, sim.ids)
         flown = _fly(sim, fleet, stamps, page)
-        page.close()
         lat = sorted(stamps.lat_us)
         rates = [stamps.counts.get(v, 0) / flown["window_s"] for v in sim.ids]
         return {
@@ -255,15 +255,15 @@ def run(args) -> dict:
             "latency_ms": {"p50": _pct(lat, 0.5) / 1e3 if lat else None,
                            "p99": _pct(lat, 0.99) / 1e3 if lat else None,
                            "max": lat[-1] / 1e3 if lat else None, "samples": len(lat)},
-            "start_skew_ms": flown["skew_ms"], "ui_frames_per_s": page.figures(stamps.seen, flown["window_s"]),
+            "start_skew_ms": flown["skew_ms"], "ui_frames_per_s": page.figures(stamps.seen, flown["window_s"]) if page else None,
             "odometry_hz_min": min(rates), "frames_rx": flown["rx"], "frames_lost": flown["lost"],
             "sync_reschedules": flown["reschedules"], "sync_error": flown["sync_error"],
             "window_s": flown["window_s"], "load_average_1min": [load0, os.getloadavg()[0]],
             "notes": {"hosts": "one machine: router, bridges, SITLs and ground in the root network namespace "
                       "(tests/test_netns.py runs the namespaces)",
-                      "ui_frames_per_s": "the page's telemetry consumer (gcs.ui.telemetry_feed) in this process, "
-                      "drawing scene updates at the page's rate on a viser server without a browser (gcs bench ui: "
-                      "the browser)"},
+                      "ui_frames_per_s": "the page's telemetry consumer (python -m gcs.ui.telemetry_feed, a process "
+                      "of its own on the router) drawing scene updates at the page's rate on a viser server "
+                      "without a browser (gcs bench ui: the browser)"},
             "targets": TARGETS,
         }
     finally:

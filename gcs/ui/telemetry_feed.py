@@ -81,18 +81,21 @@ class TelemetryFeed:
         vehicle id -> VehicleView)."""
         with self.lock:
             feeds = list(self.feeds.items())
-        for vid, feed in feeds:
+        for _, feed in feeds:
             feed.take()
-            view = views.get(vid)
-            if view is None or not feed._fresh:
-                continue
-            est, truth = feed.state()
-            var = np.asarray(est.get("pos_var", [np.nan] * 3), float)
-            cov = np.diag(var) if np.all(np.isfinite(var)) else None
-            view.update(est["pos"], est["q"], cov, None if truth is None else truth["pos"],
-                        None if truth is None else truth["q"])
-            feed._fresh = False
-            feed.drawn += 1
+        fresh = [(views[vid], feed) for vid, feed in feeds if feed._fresh and vid in views]
+        if fresh:
+            # one batch for the whole step: a single wake-up of viser's sender, not one
+            # per vehicle (VehicleView.update's own batch nests in it)
+            with fresh[0][0].server.atomic():
+                for view, feed in fresh:
+                    est, truth = feed.state()
+                    var = np.asarray(est.get("pos_var", [np.nan] * 3), float)
+                    cov = np.diag(var) if np.all(np.isfinite(var)) else None
+                    view.update(est["pos"], est["q"], cov, None if truth is None else truth["pos"],
+                                None if truth is None else truth["q"])
+                    feed._fresh = False
+                    feed.drawn += 1
         self.draws += 1
 
     def counts(self) -> dict:
@@ -105,3 +108,84 @@ class TelemetryFeed:
             for f in self.feeds.values():
                 f.close()
             self.feeds.clear()
+
+
+# ---- the page's consumer in a process of its own (gcs bench fleet's ui_frames_per_s) ----
+# python -m gcs.ui.telemetry_feed --connect tcp/127.0.0.1:PORT --ids 1,2,3 --out FILE:
+# a routed fleet session (as `gcs serve --connect` opens), a feed and a VehicleView per
+# vehicle on a viser server of its own (loopback, no browser), drawn at TELEMETRY_HZ.
+# Prints READY; on stdin, "start" and "end" mark the counting window; after "end" it
+# writes {"stamps": {id: [time_usec...]}, "drawn": {id: draws in the window},
+# "draws_per_s", "draw_step_cpu_ms": CPU time of one draw step} to FILE and exits.
+
+
+def _draw_loop(feed, views, hz: float, stop: threading.Event, cpu: list) -> None:
+    """Draws at `hz`; cpu[0] sums the CPU seconds of this thread's draw steps (what a
+    step costs, whatever else the machine runs)."""
+    import time
+
+    period = 1.0 / hz
+    while not stop.is_set():
+        t0, c0 = time.monotonic(), time.thread_time()
+        feed.draw(views)
+        cpu[0] += time.thread_time() - c0
+        stop.wait(max(0.0, period - (time.monotonic() - t0)))
+
+
+def main(argv=None) -> int:
+    import argparse
+    import json
+    import sys
+    import time
+
+    import rich
+    import viser
+
+    from gcs.atomic import write_text_atomic
+    from gcs.fleet import Fleet
+    from gcs.link import transport
+    from gcs.ui.fleet_panel import TELEMETRY_HZ
+    from gcs.ui.vehicle_view import VehicleView
+
+    p = argparse.ArgumentParser(prog="python -m gcs.ui.telemetry_feed")
+    p.add_argument("--connect", required=True)
+    p.add_argument("--ids", required=True, help="vehicle ids, comma-separated (at most 50)")
+    p.add_argument("--out", required=True)
+    args = p.parse_args(argv)
+    ids = [int(v) for v in args.ids.split(",")][:50]
+    fleet = Fleet(transport.open_session(connect=[transport.check_endpoint(args.connect)], routed=True))
+    fleet.own_session = True
+    rich.reconfigure(stderr=True)  # viser's banner and "Server stopped": stdout carries READY only
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    feed = TelemetryFeed(keep_stamps=True)
+    views = {vid: VehicleView(server, f"vehicle-{vid}", i) for i, vid in enumerate(ids)}
+    for vid in ids:
+        feed.add(vid, fleet.vehicle(vid))
+    stop, cpu = threading.Event(), [0.0]
+    thread = threading.Thread(target=_draw_loop, args=(feed, views, TELEMETRY_HZ, stop, cpu), daemon=True)
+    thread.start()
+    print(f"READY vehicles={len(ids)}", flush=True)
+    marks = {}
+    for line in sys.stdin:
+        word = line.strip()
+        if word in ("start", "end"):
+            marks[word] = ({vid: f.drawn for vid, f in feed.feeds.items()}, feed.draws, time.monotonic(), cpu[0])
+        if word == "end":
+            break
+    stop.set()
+    thread.join(5.0)
+    feed.draw(views)  # the frames still queued
+    if "start" in marks and "end" in marks:
+        (d0, n0, t0, c0), (d1, n1, t1, c1) = marks["start"], marks["end"]
+        doc = {"stamps": {str(v): sorted(f.stamps) for v, f in feed.feeds.items()},
+               "drawn": {str(v): d1[v] - d0[v] for v in d1}, "draws_per_s": (n1 - n0) / max(t1 - t0, 1e-9),
+               "draw_hz": TELEMETRY_HZ, "draw_step_cpu_ms": 1e3 * (c1 - c0) / max(n1 - n0, 1)}
+        write_text_atomic(args.out, json.dumps(doc))
+    feed.close()
+    fleet.close()
+    server.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

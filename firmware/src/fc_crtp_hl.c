@@ -30,7 +30,7 @@
  * (channel 1, type 8: the position is fused as motion capture; the EKF here has no
  * attitude measurement, the quaternion is not used); emergency stop (type 3, latched
  * until a supervisor recover) and its watchdog (type 4). */
-#include "fc_crtp.h"
+#include "fc_crtp_ports.h"
 
 #include <math.h>
 #include <string.h>

@@ -4,7 +4,7 @@
  * [block id, 24-bit time ms, values...] on channel 2.
  * Stock names where the Crazyflie has them (units as the stock firmware logs them:
  * metres, m/s, degrees for roll/pitch/yaw, deg/s for gyro, volts), ours in group fc. */
-#include "fc_crtp.h"
+#include "fc_crtp_ports.h"
 
 #include <math.h>
 #include <string.h>

@@ -9,7 +9,7 @@
  * Requests: info (count, details), read [id, addr u32, len] -> [id, addr, status,
  * data], write [id, addr u32, data] -> [id, addr, status]; a range outside the memory
  * is refused whole (status EIO) and nothing is written. */
-#include "fc_crtp.h"
+#include "fc_crtp_ports.h"
 
 #include <string.h>
 

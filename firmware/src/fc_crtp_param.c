@@ -4,7 +4,7 @@
  * default value; persistent storage is refused: there is no EEPROM behind it).
  * The names never change between builds (so a cached TOC stays right): stock names
  * where the Crazyflie has the same meaning, ours in groups fc and se3. */
-#include "fc_crtp.h"
+#include "fc_crtp_ports.h"
 
 #include <math.h>
 #include <string.h>

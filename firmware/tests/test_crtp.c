@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "fc_crtp.h"
+#include "fc_crtp_ports.h" /* the TOCs' counts and checksums */
 #include "harness.h"
 
 static fc_core core;

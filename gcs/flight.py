@@ -134,35 +134,53 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
 
 def _fly_plan(sim, fleet, clock, plan: FlightPlan, ids, cut_link_at_s, cut_vehicle) -> dict:
     """Upload, arm, take off, start in sync, follow (optionally cutting one vehicle's
-    link), land. Returns what the report needs."""
+    link), land; a flight in parts (gcs.flight_parts) uploads and starts each next part
+    while the vehicles hover at the rest its last one ended at. Returns what the report
+    needs."""
     vs = {vid: fleet.vehicle(vid) for vid in ids}
-    for vid in ids:
-        check_capacity(vs[vid], plan.pieces[vid], f"vehicle {vid}")
-    uploads = {vid: vs[vid].upload(plan.pieces[vid], retry_timeout=0.02 if sim.loss == 0 else 0.03)
-               for vid in ids}
-    duration = plan.trajectory.duration
+    if cut_link_at_s is not None and len(plan.parts) > 1:
+        raise InputError(f"a link cut is flown in one upload; this flight has {len(plan.parts)} (gcs.flight_parts)")
+    uploads = [_upload_part(sim, vs, plan, 0)]
     arm_and_take_off(vs, {vid: plan.height for vid in ids}, clock)
     clock.wait(0.5)
-    sync = fleet.sync_start(ids, clock, lead_s=0.5, upload_ids={v: uploads[v].upload_id for v in ids})
-    out = {"uploads": uploads, "sync": sync, "duration": duration}
+    syncs, windows = [], {vid: [] for vid in ids}
     landing = ids
-    to_start_s = max(0.0, (sync["t_ground_us"] - clock.now_us()) / 1e6)
-    if cut_link_at_s is not None:
-        clock.wait(to_start_s + cut_link_at_s)
-        out.update(_cut_link(sim, fleet, clock, ids.index(cut_vehicle)))
-        clock.wait(max(0.0, duration - cut_link_at_s) + 12.0)  # the vehicle is on its own
-        landing = [v for v in ids if v != cut_vehicle]
-    else:
-        clock.wait(to_start_s + duration + 0.3)
+    out = {"uploads": uploads, "syncs": syncs, "windows": windows, "duration": plan.trajectory.duration}
+    for k in range(len(plan.parts)):
+        if k > 0:
+            wait_until(clock, lambda: all(vs[v].mode == "hover" for v in ids), 5.0)
+            uploads.append(_upload_part(sim, vs, plan, k))
+        syncs.append(fleet.sync_start(ids, clock, lead_s=0.5, upload_ids={v: uploads[k][v].upload_id for v in ids}))
+        duration = plan.part_duration(k) if plan.parts[k][1] is not None else plan.trajectory.duration
+        for vid in ids:
+            windows[vid].append((syncs[k]["starts"][vid], syncs[k]["starts"][vid] + int(duration * 1e6)))
+        to_start_s = max(0.0, (syncs[k]["t_ground_us"] - clock.now_us()) / 1e6)
+        if cut_link_at_s is not None:
+            clock.wait(to_start_s + cut_link_at_s)
+            out.update(_cut_link(sim, fleet, clock, ids.index(cut_vehicle)))
+            clock.wait(max(0.0, duration - cut_link_at_s) + 12.0)  # the vehicle is on its own
+            landing = [v for v in ids if v != cut_vehicle]
+        else:
+            clock.wait(to_start_s + duration + 0.3)
     for vid in landing:
         vs[vid].land()
     wait_until(clock, lambda: all(vs[v].mode == "idle" and vs[v].custom.get("landed") for v in landing), 20.0)
     clock.wait(0.2)
     clock.barrier()
+    out["sync"] = syncs[0]
     out["stats"] = fleet.stats()
-    out["finals"] = {vid: (vs[vid].truth or {}).get("pos") for vid in ids}
-    out["modes"] = {vid: vs[vid].mode for vid in ids}
+    out["finals"] = {vid: (vs[vid].truth or {}).get("pos") for vid in vs}
+    out["modes"] = {vid: vs[vid].mode for vid in vs}
     return out
+
+
+def _upload_part(sim, vs: dict, plan: FlightPlan, k: int) -> dict:
+    """Upload k of the plan to every vehicle, each checked against the capacity the
+    vehicle tells first."""
+    retry = 0.02 if sim.loss == 0 else 0.03
+    for vid, v in vs.items():
+        check_capacity(v, plan.part_pieces(k, vid), f"vehicle {vid}")
+    return {vid: v.upload(plan.part_pieces(k, vid), retry_timeout=retry) for vid, v in vs.items()}
 
 
 def _cut_link(sim, fleet, clock, idx: int) -> dict:
@@ -187,7 +205,7 @@ def _report(sim, plan: FlightPlan, ids, flown: dict, log_path, lockstep: bool) -
     uploads, sync = flown["uploads"], flown["sync"]
     starts = sync["starts"]
     duration = flown["duration"]
-    analysis = analyse_tlog(log_path, {vid: (starts[vid], starts[vid] + int(duration * 1e6)) for vid in ids})
+    analysis = analyse_tlog(log_path, flown["windows"])
     if lockstep:  # start instants on a common clock
         inst = [starts[v] - sim.sitls[i].clock_offset_us for i, v in enumerate(ids)]
     else:
@@ -196,10 +214,11 @@ def _report(sim, plan: FlightPlan, ids, flown: dict, log_path, lockstep: bool) -
          "start_skew_ms": (max(inst) - min(inst)) / 1e3,
          "start_skew_clock": "simulated" if lockstep else "CLOCK_MONOTONIC",
          "realtime_factor": flown["sim_s"] / flown["wall_s"] if lockstep else 1.0,
-         "sim_s": flown["sim_s"], "wall_s": flown["wall_s"], "trajectory_s": duration}
+         "sim_s": flown["sim_s"], "wall_s": flown["wall_s"], "trajectory_s": duration,
+         "uploads": len(uploads)}
     for i, vid in enumerate(ids):
-        r["vehicles"][str(vid)] = _vehicle_report(sim.sitls[i], plan.homes[i], analysis[vid], uploads[vid],
-                                                  sync, vid, flown, lockstep)
+        r["vehicles"][str(vid)] = _vehicle_report(sim.sitls[i], plan.homes[i], analysis[vid],
+                                                  [u[vid] for u in uploads], sync, vid, flown, lockstep)
     for k in ("link_cut_at_us", "fleet_reported_loss", "fleet_loss_report_s"):
         if k in flown:
             r[k] = flown[k]
@@ -211,16 +230,16 @@ def _report(sim, plan: FlightPlan, ids, flown: dict, log_path, lockstep: bool) -
     return r
 
 
-def _vehicle_report(sitl, home, a: dict, upload, sync, vid: int, flown: dict, lockstep: bool) -> dict:
+def _vehicle_report(sitl, home, a: dict, uploads: list, sync, vid: int, flown: dict, lockstep: bool) -> dict:
     fin = a["final_position"] if a["final_position"] is not None else flown["finals"][vid]
     return {
         "home": [float(h) for h in home],
         "tracking_rmse_m": a["tracking_rmse_m"],
         "estimate_rmse_m": a["estimate_rmse_m"],
         "samples": a["samples"],
-        "upload_ms": upload.elapsed_s * 1e3,
-        "upload_pieces": upload.pieces,
-        "upload_frames_sent": upload.frames_sent,
+        "upload_ms": sum(u.elapsed_s for u in uploads) * 1e3,
+        "upload_pieces": sum(u.pieces for u in uploads),
+        "upload_frames_sent": sum(u.frames_sent for u in uploads),
         "clock_offset_us": sync["offsets_us"][vid],
         "true_clock_offset_us": sitl.clock_offset_us if lockstep else None,
         "start_us": sync["starts"][vid],

@@ -79,13 +79,14 @@ def series(path, ids) -> tuple[dict, dict, dict]:
 
 def analyse_tlog(path, windows: dict) -> dict:
     """Per vehicle id: tracking and estimate RMSE over windows[id] = (t0_us, t1_us) of
-    the vehicle clock, from the tlog's ODOMETRY (components 1 and 25) and
-    POSITION_TARGET_LOCAL_NED."""
+    the vehicle clock, or a list of them (a flight in parts), from the tlog's ODOMETRY
+    (components 1 and 25) and POSITION_TARGET_LOCAL_NED."""
     truth, est, sp = series(path, set(windows))
     out = {}
-    for vid, (t0, t1) in windows.items():
+    for vid, spans in windows.items():
+        spans = [spans] if isinstance(spans, tuple) else spans
         tr, es, se = truth.get(vid, {}), est.get(vid, {}), sp.get(vid, {})
-        keys = [k for k in tr if t0 // 1000 <= k <= t1 // 1000]
+        keys = [k for k in tr if any(t0 // 1000 <= k <= t1 // 1000 for t0, t1 in spans)]
         k_sp = [k for k in keys if k in se]
         k_es = [k for k in keys if k in es]
         track = _rmse(np.array([tr[k] - se[k] for k in k_sp])) if k_sp else math.nan

@@ -131,7 +131,21 @@ class FlightPlan:
     homes: list
     offsets: list
     height: float
-    pieces: dict  # vehicle id -> [gcs.link.upload.Piece]
+    pieces: dict  # vehicle id -> [gcs.link.upload.Piece], the whole flight
+    parts: list = None  # [(a, b)]: the uploads, pieces [a, b) each (gcs.flight_parts);
+    # None: one upload of every vehicle's whole list
+
+    def __post_init__(self):
+        if self.parts is None:
+            self.parts = [(0, None)]
+
+    def part_pieces(self, k: int, vid: int) -> list:
+        a, b = self.parts[k]
+        return self.pieces[vid][a:b]
+
+    def part_duration(self, k: int) -> float:
+        a, b = self.parts[k]
+        return float(np.sum(self.trajectory.durations[a:b]))
 
 
 def load_trajectory(path: str, seed: int = 0):
@@ -159,10 +173,15 @@ def load_trajectory(path: str, seed: int = 0):
     return read_csv(p), None, None
 
 
-def plan_flight(traj, home0, vehicles: int, what: str = "trajectory", volume=None) -> FlightPlan:
+def plan_flight(traj, home0, vehicles: int, what: str = "trajectory", volume=None,
+                capacity: int | None = None) -> FlightPlan:
     """Cuts the parts on the floor, adds the approach from the hover point, and makes
-    each vehicle's pieces, checked by the vehicle's own acceptance rules before any is
-    sent (InputError names the vehicle and the piece)."""
+    each vehicle's pieces, cut at points of rest into uploads of at most `capacity`
+    pieces (default the vehicle's TRAJ_CAPACITY, facts.toml; gcs.flight_parts), each
+    checked by the vehicle's own acceptance rules before any is sent (InputError names
+    the vehicle and the piece)."""
+    from gcs.facts import TRAJ_CAPACITY
+    from gcs.flight_parts import split_at_rests
     from gcs.link.upload import pieces_from_trajectory
 
     p0 = traj.evaluate([0.0], 0)[0, 0, :3]
@@ -171,9 +190,13 @@ def plan_flight(traj, home0, vehicles: int, what: str = "trajectory", volume=Non
     traj, height = trim_ground(traj, home0)
     offsets = [np.array([float(i), 0.0, 0.0]) for i in range(vehicles)]
     homes = [home0 + o for o in offsets]
+    flown = approach(traj, home0 + [0, 0, height])
+    parts = split_at_rests(flown, capacity or TRAJ_CAPACITY, what)
     pieces = {}
     for i in range(vehicles):
         hover = homes[i] + [0, 0, height]
         pieces[i + 1] = pieces_from_trajectory(approach(traj.shifted(offsets[i]), hover))
-        check_flyable(pieces[i + 1], f"{what}: vehicle {i + 1}", volume)
-    return FlightPlan(approach(traj, home0 + [0, 0, height]), homes, offsets, height, pieces)
+        for k, (a, b) in enumerate(parts):
+            where = f" (upload {k + 1} of {len(parts)}: pieces {a}..{b - 1})" if len(parts) > 1 else ""
+            check_flyable(pieces[i + 1][a:b], f"{what}: vehicle {i + 1}{where}", volume)
+    return FlightPlan(flown, homes, offsets, height, pieces, parts)

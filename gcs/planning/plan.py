@@ -93,6 +93,29 @@ def merge_waypoints(seq):
     return out
 
 
+def rests_within_capacity(m: Mission, seq, capacity: int | None = None):
+    """The waypoints with a rest (a stop) added where a leg would not fit the vehicle's
+    trajectory memory (TRAJ_CAPACITY pieces, facts.toml): a flight longer than the memory
+    is flown in parts cut at rests (gcs.flight_parts), so no leg may be longer than a
+    part. A leg is two pieces per route segment (_leg_problem); a part also carries the
+    approach piece and a HOLD. Unchanged when the whole flight fits one upload."""
+    from gcs.facts import TRAJ_CAPACITY
+
+    capacity = capacity or TRAJ_CAPACITY
+    holds = sum(1 for job in m.jobs if job.dwell > 0)
+    if 2 * (len(seq) - 1) + holds <= capacity - 1:
+        return seq
+    budget, since, out = capacity - 2, 0, list(seq)
+    for i in range(1, len(out)):
+        since += 2
+        p, jobs, rest = out[i]
+        if not rest and since + 2 > budget:
+            out[i] = (p, jobs, True)
+        if out[i][2]:
+            since = 0
+    return out
+
+
 def _check_flight_time(m: Mission, seq) -> None:
     """Refuse, before any min-snap work, a flight that cannot fit one trajectory: the
     rest-to-rest times along the route plus the dwells (a lower bound)."""
@@ -206,10 +229,13 @@ def _append_leg(m: Mission, seq_leg, traj: Trajectory, build: _Build) -> None:
 
 
 def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float = rt.DEFAULT_MARGIN,
-                 samples: int = 10, check_rate_hz: float = 100.0, progress=None) -> Plan:
+                 samples: int = 10, check_rate_hz: float = 100.0, progress=None,
+                 capacity: int | None = None) -> Plan:
     """progress(fraction, stage), if given, is called as the stages advance (the web
     UI's progress bar). Input the planner cannot serve (a flight too long for one
-    trajectory, a climb through an obstacle) is an InputError before the work."""
+    trajectory, a climb through an obstacle) is an InputError before the work.
+    capacity: the vehicle's trajectory memory in pieces (default TRAJ_CAPACITY), which
+    decides where rests are added (rests_within_capacity)."""
     report = progress or (lambda fraction, stage: None)
     times = {}
     t0 = time.perf_counter()
@@ -220,7 +246,7 @@ def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float 
     ordering = order_mission(m, solver=solver, seed=seed, margin=margin)
     times["route"] = ordering.route_ms
     times["order"] = ordering.solve_ms
-    seq = _waypoints(m, ordering)
+    seq = rests_within_capacity(m, _waypoints(m, ordering), capacity)
     _check_flight_time(m, seq)
 
     t_ms = time.perf_counter()
@@ -238,7 +264,7 @@ def plan_mission(m: Mission, solver: str = "auto", seed: int = 0, margin: float 
     times["feasibility"] = build.feasibility_ms
     tv = time.perf_counter()
     report(0.85, "verifying clearance, dwell, priorities and feasibility")
-    checks = verify(m, traj, ordering.order, build.job_times, check_rate_hz)
+    checks = verify(m, traj, ordering.order, build.job_times, check_rate_hz, capacity)
     times["verify"] = (time.perf_counter() - tv) * 1e3
     times["total"] = (time.perf_counter() - t0) * 1e3
     return Plan(traj, ordering.order, all(v["ok"] for v in checks.values()), times, checks, build.job_times,
@@ -302,7 +328,7 @@ def _job_checks(m: Mission, traj: Trajectory, order, job_times) -> dict:
             "priorities": {"ok": all(a <= b for a, b in zip(prio, prio[1:]))}}
 
 
-def verify(m: Mission, traj: Trajectory, order, job_times, rate_hz=100.0) -> dict:
+def verify(m: Mission, traj: Trajectory, order, job_times, rate_hz=100.0, capacity: int | None = None) -> dict:
     """The contract of `gcs plan`, checked on the trajectory itself."""
     checks = _job_checks(m, traj, order, job_times)
     t = np.linspace(0, traj.duration, max(2, int(traj.duration * rate_hz) + 1))
@@ -328,17 +354,29 @@ def verify(m: Mission, traj: Trajectory, order, job_times, rate_hz=100.0) -> dic
     checks["limits"] = {"ok": speed <= m.vehicle.max_speed * (1 + 1e-3) + 1e-9
                         and accel <= m.vehicle.max_acceleration * (1 + 1e-3) + 1e-9,
                         "max_speed": speed, "max_acceleration": accel}
-    checks["firmware"] = _firmware_check(traj)
+    checks["firmware"] = _firmware_check(traj, capacity)
     return checks
 
 
-def _firmware_check(traj: Trajectory) -> dict:
-    """Pieces and total within what the flight core accepts (firmware/include/fc_piece.h)."""
+def _firmware_check(traj: Trajectory, capacity: int | None = None) -> dict:
+    """Pieces and total within what the flight core accepts (firmware/include/fc_piece.h),
+    and the uploads the flight takes: more pieces than the vehicle's memory holds
+    (TRAJ_CAPACITY) are flown in parts cut at points of rest (gcs.flight_parts); a
+    trajectory with no rest where a cut must go cannot be flown."""
+    from gcs.facts import TRAJ_CAPACITY
+    from gcs.flight_parts import split_at_rests
+
+    capacity = capacity or TRAJ_CAPACITY
     shortest, longest = float(traj.durations.min()), float(traj.durations.max())
+    try:
+        uploads = len(split_at_rests(traj, capacity))
+    except InputError:
+        uploads = None
     ok = (limits.MIN_PIECE_DURATION_S <= shortest and longest <= limits.MAX_PIECE_DURATION_S
           and traj.duration <= limits.MAX_TRAJECTORY_S
-          and float(np.abs(traj.coeffs).max()) <= limits.MAX_COEFFICIENT)
-    return {"ok": bool(ok), "shortest_piece_s": shortest, "longest_piece_s": longest, "duration_s": traj.duration}
+          and float(np.abs(traj.coeffs).max()) <= limits.MAX_COEFFICIENT and uploads is not None)
+    return {"ok": bool(ok), "shortest_piece_s": shortest, "longest_piece_s": longest, "duration_s": traj.duration,
+            "pieces": traj.pieces, "capacity": capacity, "uploads": uploads}
 
 
 def _piece_end_derivs(traj: Trajectory) -> np.ndarray:

@@ -8,7 +8,9 @@ trajectory evaluation per job, one half-space at a time) for the missions below;
 tests/data/plan_regression_200.json is the 200-job mission of `gcs bench plan` (seed
 15), stored so that a change of the generator does not move it. The warehouse and
 two_tables have exactly tied routes (mirror-symmetric boxes), the case where the
-search's queue decides which route is taken.
+search's queue decides which route is taken. The plans are compared as planned for a
+memory without limit: the rests added for the vehicle's memory (rests_within_capacity)
+came after, and change scatter30 and the 200-job mission by design.
 """
 
 from pathlib import Path
@@ -40,7 +42,7 @@ def reference():
 
 @pytest.mark.parametrize("name", list(MISSIONS))
 def test_plan_is_the_one_planned_before(name, reference):
-    plan = plan_mission(mission.load(MISSIONS[name]))
+    plan = plan_mission(mission.load(MISSIONS[name]), capacity=10**6)  # no rests for the memory: as before
     d_ref, c_ref = reference[name + "|durations"], reference[name + "|coeffs"]
     traj = plan.trajectory
     assert traj.coeffs.shape == c_ref.shape, "a different number of pieces: another route or order"

@@ -29,6 +29,7 @@ class VehicleFeed:
         self.received = 0  # estimate frames taken into the state
         self.truth_received = 0
         self.drawn = 0  # draws that showed a new estimate
+        self.last_t_us = 0  # time_usec of the latest estimate frame taken
         self.stamps: set[int] | None = set() if keep_stamps else None  # time_usec of every estimate frame
         self._estimate_msg = self._truth_msg = None
         self._fresh = False
@@ -47,6 +48,7 @@ class VehicleFeed:
             self._estimate_msg = m
             self._fresh = True
             self.received += 1
+            self.last_t_us = int(m.time_usec)
             n += 1
             if self.stamps is not None:
                 self.stamps.add(int(m.time_usec))
@@ -114,9 +116,12 @@ class TelemetryFeed:
 # python -m gcs.ui.telemetry_feed --connect tcp/127.0.0.1:PORT --ids 1,2,3 --out FILE:
 # a routed fleet session (as `gcs serve --connect` opens), a feed and a VehicleView per
 # vehicle on a viser server of its own (loopback, no browser), drawn at TELEMETRY_HZ.
-# Prints READY; on stdin, "start" and "end" mark the counting window; after "end" it
-# writes {"stamps": {id: [time_usec...]}, "drawn": {id: draws in the window},
+# Prints READY; on stdin, "start" and "end" mark the counting window ("count" prints
+# COUNT <estimate frames taken so far> <latest time_usec taken>); END_GRACE_S after "end" it writes {"stamps": {id: [time_usec...]}, "drawn": {id: draws in the window},
 # "draws_per_s", "draw_step_cpu_ms": CPU time of one draw step} to FILE and exits.
+
+
+END_GRACE_S = 1.0
 
 
 def _draw_loop(feed, views, hz: float, stop: threading.Event, cpu: list) -> None:
@@ -170,8 +175,12 @@ def main(argv=None) -> int:
         word = line.strip()
         if word in ("start", "end"):
             marks[word] = ({vid: f.drawn for vid, f in feed.feeds.items()}, feed.draws, time.monotonic(), cpu[0])
+        if word == "count":
+            last = max((f.last_t_us for f in feed.feeds.values()), default=0)
+            print(f"COUNT {sum(f.received for f in feed.feeds.values())} {last}", flush=True)
         if word == "end":
             break
+    time.sleep(END_GRACE_S)  # frames of the window still on their way (later ones count as lost)
     stop.set()
     thread.join(5.0)
     feed.draw(views)  # the frames still queued

@@ -112,8 +112,9 @@ def _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed):
     nb = K.neighbours(A, np.asarray(jobs, np.int64), min(NEIGHBOURS, len(jobs) - 1))
     scale = max(EPS, sum(_route_time(A, st[k], list(R[k, :L[k]]), en[k], rd[k])[1] - rd[k] for k in range(V)) / V)
     q = max(2, min(RUIN_MAX, len(jobs) // 4))
-    return K.ruin_recreate(A, R, L, st, en, rd, cap, fixed, objective, nb, rounds, q, STRING_MAX, FOLD_WEIGHT,
-                           SOFT_MAX, T_START * scale, T_END * scale, seed)
+    t_start, t_end = TEMPERATURES[objective]
+    return K.ruin_recreate(A, R, L, st, en, rd, cap, fixed, objective, nb, GRANULAR, rounds, q, STRING_MAX, FOLD_WEIGHT,
+                           SOFT_MAX, t_start * scale, t_end * scale, seed)
 
 
 def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, rounds, seed):
@@ -146,11 +147,15 @@ def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, round
 
 
 NEIGHBOURS = 30  # jobs near a ruin's pivot whose routes lose a string
+GRANULAR = 30  # the recreate tries the gaps next to this many nearest jobs (0: every gap)
 RUIN_MAX = 12  # jobs out per ruin, at most
 STRING_MAX = 6  # consecutive jobs out of one route, at most
 FOLD_WEIGHT = 0.1  # weight of the next key in the annealing's folded objective
 SOFT_MAX = 0  # the annealing's longest route: a (2^SOFT_MAX)-norm of the routes' times; 0: the max
-T_START, T_END = 0.01, 0.0002  # annealing temperatures, fractions of the mean route time
+# annealing temperatures (start, end), fractions of the mean route time, per objective
+# (minmax, total, makespan): the total has more even moves to cross, so a warmer search
+TEMPERATURES = ((0.01, 0.0002), (0.03, 0.003), (0.01, 0.0002))
+TOTAL_ROUNDS = 0.5  # the total objective's share of the rounds (measured: as good with half)
 
 
 def default_rounds(n_jobs: int) -> int:
@@ -180,6 +185,7 @@ def allocate(inst: Instance, n_vehicles: int, objective: str = "minmax", seed: i
     for c in sorted(set(int(p) for p in inst.priority[jobs])):
         cj = [int(u) for u in jobs if inst.priority[u] == c]
         r = default_rounds(len(cj)) if rounds is None else rounds
+        r = int(r * TOTAL_ROUNDS) if rounds is None and objective == "total" else r
         part, kc = _stage(A, D, travel, starts, ready, ends, float(inst.cap), fixed, cj, obj, r, seed + c)
         kept += kc
         done = []

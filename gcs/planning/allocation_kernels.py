@@ -545,28 +545,59 @@ def _ruin(R, L, fixed, nb, pivot, q, lmax, route_of, pos_of, out):
 
 
 @njit(cache=True)
-def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far):
-    """Insert the removed jobs one by one where the folded key grows least (a few
-    positions blinked at random), in a random, far-first or near-first order; False
-    when one fits nowhere within the cap."""
+def _gaps(R, L, nb, u, granular, route_of, pos_of, ks, gs):
+    """Candidate (route, gap) pairs for job u: every gap when granular = 0, else the
+    gaps either side of its `granular` nearest routed jobs and the first of every route."""
+    nc = 0
+    for k in range(len(L)):
+        if granular == 0:
+            for g in range(L[k] + 1):
+                ks[nc], gs[nc] = k, g
+                nc += 1
+        else:
+            ks[nc], gs[nc] = k, 0
+            nc += 1
+    for c in range(min(granular, nb.shape[1])):
+        v = nb[u, c]
+        if v >= 0 and route_of[v] >= 0:
+            ks[nc], gs[nc] = route_of[v], pos_of[v]
+            ks[nc + 1], gs[nc + 1] = route_of[v], pos_of[v] + 1
+            nc += 2
+    return nc
+
+
+@njit(cache=True)
+def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far, nb, granular,
+              route_of, pos_of):
+    """Insert the removed jobs one by one where the folded key grows least (among
+    `_gaps`; a few blinked at random), in a random, far-first or near-first order;
+    False when one fits nowhere within the cap."""
     mode = np.random.randint(3)
     keys = np.random.random(nout) if mode == 0 else far[out[:nout]] * (1.0 if mode == 2 else -1.0)
+    m = len(L)
+    ks = np.empty(R.size + m + 2 * nb.shape[1] + 2, np.int64)
+    gs = np.empty_like(ks)
+    oth = np.empty((m, 3))
     for u in out[:nout][np.argsort(keys)]:
+        for k in range(m):
+            oth[k, 0], oth[k, 1], oth[k, 2] = _others(done, final, ready, k, inv, nsq)
         bk, bg, bs, bd, bf = -1, -1, np.inf, 0.0, 0.0
-        for k in range(len(L)):
-            od, of, ot = _others(done, final, ready, k, inv, nsq)
-            for g in range(L[k] + 1):
-                d, f = _insert_delta(A, R, L, starts, ends, final, k, g, u)
-                if f > cap + EPS:
-                    continue
-                dd = _root(_soft(od, d, inv, nsq), inv, nsq) if objective == 0 else 0.0
-                s = _scalar(objective, w, dd, _root(_soft(of, f, inv, nsq), inv, nsq), ot + f - ready[k])
-                if s < bs and np.random.random() >= BLINK:
-                    bk, bg, bs, bd, bf = k, g, s, d, f
+        for c in range(_gaps(R, L, nb, u, granular, route_of, pos_of, ks, gs)):
+            k, g = ks[c], gs[c]
+            d, f = _insert_delta(A, R, L, starts, ends, final, k, g, u)
+            if f > cap + EPS:
+                continue
+            dd = _root(_soft(oth[k, 0], d, inv, nsq), inv, nsq) if objective == 0 else 0.0
+            s = _scalar(objective, w, dd, _root(_soft(oth[k, 1], f, inv, nsq), inv, nsq), oth[k, 2] + f - ready[k])
+            if s < bs and np.random.random() >= BLINK:
+                bk, bg, bs, bd, bf = k, g, s, d, f
         if bk < 0:
             return False
         _insert_at(R, L, bk, bg, u)
         done[bk], final[bk] = bd, bf
+        route_of[u] = bk
+        for p in range(bg, L[bk]):
+            pos_of[R[bk, p]] = p
     return True
 
 
@@ -579,7 +610,8 @@ def _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq):
 
 
 @njit(cache=True)
-def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters, q, lmax, w, nsq, t0, t1, seed):
+def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, granular, iters, q, lmax, w, nsq, t0, t1,
+                  seed):
     """Simulated annealing over ruin (strings near a random job, `_ruin`) and recreate
     (`_recreate`): a new solution is accepted when its folded key is below the current
     one plus T ln(1/U), T cooling geometrically from t0 to t1 (a record-to-record
@@ -614,7 +646,8 @@ def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, iters
         nout = _ruin(R, L, fixed, nb, movable[np.random.randint(len(movable))], np.random.randint(1, q + 1), lmax,
                      route_of, pos_of, out)
         _all_times(A, R, L, starts, ends, ready, done, final)
-        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far)
+        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far, nb,
+                       granular, route_of, pos_of)
         if ok:
             s, k0, k1, k2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq)
             ok = s < cur - temp * np.log(np.random.random())

@@ -126,7 +126,9 @@ def _case(n_jobs, vehicles, args) -> dict:
 
 
 def run(args) -> dict:
-    al.allocate(*_warm())  # compiles (or loads) the kernels before anything is timed
+    for inst, vehicles in _warm():  # compiles (or loads) the kernels before anything is timed
+        al.allocate(inst, vehicles)
+        al.allocate(inst, vehicles, objective="total")
     cases = [tuple(int(x) for x in c.split("x")) for c in args.cases.split(",") if c]
     rows = [_case(n, v, args) for n, v in cases]
     return {"cases": rows, "target": "makespan within 2 % of pyvrp's at a tenth of its time",
@@ -135,6 +137,12 @@ def run(args) -> dict:
 
 
 def _warm():
-    _, d = instance(6, 2, 0)
-    n = len(d)
-    return al.Instance(d, np.zeros(n), np.ones(n, np.int64), np.full(n, -1, np.int64), np.inf, True), 2
+    """Instances whose routes take both of the TSP polish's paths (exact up to 12 jobs,
+    the heuristic above), so that no compilation lands in a timed solve."""
+    out = []
+    for n_jobs, vehicles in ((6, 2), (40, 2)):
+        _, d = instance(n_jobs, vehicles, 0)
+        n = len(d)
+        out.append((al.Instance(d, np.zeros(n), np.ones(n, np.int64), np.full(n, -1, np.int64), np.inf, True),
+                    vehicles))
+    return out

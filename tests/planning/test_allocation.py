@@ -97,3 +97,39 @@ def test_more_vehicles_shorter_makespan_and_deterministic():
     b = al.allocate(three, 3, seed=7)
     assert a.routes == b.routes
     assert a.makespan_s < 0.6 * one.makespan_s  # a third of the tour plus the way out and back
+
+
+@pytest.mark.parametrize("objective", ["makespan", "total", "minmax"])
+def test_annealing_improves_on_the_local_search_alone(objective):
+    """The ruin-and-recreate annealing (rounds > 0) ends no worse than construction plus
+    local search (rounds = 0), and strictly better on the objective it is run for."""
+    V = 3
+    inst = _instance(80, V, 21, dwell=0.2)
+    plain = al.allocate(inst, V, objective=objective, seed=3, rounds=0)
+    annealed = al.allocate(inst, V, objective=objective, seed=3)
+    key = {"makespan": lambda a: (a.makespan_s, a.total_travel_s),
+           "total": lambda a: (a.total_travel_s,),
+           "minmax": lambda a: (a.class_done_s[1], a.makespan_s)}[objective]
+    assert key(annealed) < key(plain)
+    assert sorted(u for r in annealed.routes for u in r) == list(range(V, V + 80))
+    again = al.allocate(inst, V, objective=objective, seed=3)
+    assert again.routes == annealed.routes  # the rounds are counted, not timed
+
+
+def test_annealing_keeps_bound_jobs_classes_and_the_cap():
+    """Open routes, three classes, bound jobs and a cap near the min-max optimum: the
+    annealing moves only free jobs, within the class order and the cap."""
+    V = 4
+    bound = {V + 2: 1, V + 5: 3, V + 11: 0}
+    free = al.allocate(_instance(60, V, 8, classes=3, closed=False, fixed=bound), V, seed=2)
+    cap = free.makespan_s * 1.1
+    inst = _instance(60, V, 8, classes=3, cap=cap, closed=False, fixed=bound)
+    a = al.allocate(inst, V, objective="total", seed=2)
+    assert max(a.finish_s) <= cap + 1e-6
+    for node, k in bound.items():
+        assert node in a.routes[k]
+    for r in a.routes:
+        pr = [inst.priority[u] for u in r]
+        assert pr == sorted(pr)
+    for k, r in enumerate(a.routes):
+        assert a.finish_s[k] == pytest.approx(_route_time(inst, k, r))

@@ -114,4 +114,23 @@ void fc_crtp_put_u32(uint8_t *p, uint32_t v);
 void fc_crtp_put_f32(uint8_t *p, float v);
 uint32_t fc_crtp_crc32(uint32_t crc, const uint8_t *data, uint32_t n);
 
+
+/* A table of contents (log variables, parameters): one entry a name, as cflib asks. */
+typedef struct {
+    const char *group, *name;
+    uint8_t type;
+} fc_crtp_toc_entry;
+/* Length of a TOC name, at most 64. */
+uint32_t fc_crtp_name_len(const char *t);
+/* type, group, NUL, name, NUL: the element as cflib parses it (and as the CRC covers);
+ * its length, 0 when it does not fit in cap. */
+uint32_t fc_crtp_toc_element(const fc_crtp_toc_entry *e, uint8_t *out, uint32_t cap);
+/* CRC-32 over every element in order: the checksum cflib caches a TOC by. */
+uint32_t fc_crtp_toc_crc(const fc_crtp_toc_entry *toc, uint32_t count);
+/* The answer to a TOC request d[0..n) (info v1/v2: count, CRC, then n_extra bytes of
+ * extra; item v1/v2: the id, then its element) into r; its length, 0 when the request
+ * is malformed or names no entry. */
+uint32_t fc_crtp_toc_answer(const fc_crtp_toc_entry *toc, uint32_t count, const uint8_t *d, uint32_t n,
+                            const uint8_t *extra, uint32_t n_extra, uint8_t r[FC_CRTP_MAX_DATA]);
+
 #endif

@@ -117,3 +117,79 @@ void fc_crtp_say(fc_crtp *s, const char *a, const char *b, int32_t num, const ch
     (void)append_text(line, at, sizeof(line), c);
     fc_crtp_console(s, line);
 }
+
+/* ---- tables of contents (log and param services) ---- */
+#define TOC_ITEM_V1 0
+#define TOC_INFO_V1 1
+#define TOC_ITEM_V2 2
+#define TOC_INFO_V2 3
+
+uint32_t fc_crtp_name_len(const char *t) {
+    uint32_t n = 0;
+    while (t[n] != 0 && n < 64) {
+        n++;
+    }
+    return n;
+}
+
+uint32_t fc_crtp_toc_element(const fc_crtp_toc_entry *e, uint8_t *out, uint32_t cap) {
+    uint32_t g = fc_crtp_name_len(e->group), m = fc_crtp_name_len(e->name);
+    if (3u + g + m > cap) {
+        return 0;
+    }
+    out[0] = e->type;
+    memcpy(out + 1, e->group, g);
+    out[1 + g] = 0;
+    memcpy(out + 2 + g, e->name, m);
+    out[2 + g + m] = 0;
+    return 3u + g + m;
+}
+
+uint32_t fc_crtp_toc_crc(const fc_crtp_toc_entry *toc, uint32_t count) {
+    uint32_t crc = 0;
+    uint8_t buf[FC_CRTP_MAX_DATA];
+    for (uint32_t i = 0; i < count; i++) {
+        crc = fc_crtp_crc32(crc, buf, fc_crtp_toc_element(&toc[i], buf, sizeof(buf)));
+    }
+    return crc;
+}
+
+uint32_t fc_crtp_toc_answer(const fc_crtp_toc_entry *toc, uint32_t count, const uint8_t *d, uint32_t n,
+                            const uint8_t *extra, uint32_t n_extra, uint8_t r[FC_CRTP_MAX_DATA]) {
+    if (n < 1) {
+        return 0;
+    }
+    r[0] = d[0];
+    if (d[0] == TOC_INFO_V2 || d[0] == TOC_INFO_V1) {
+        uint32_t at = d[0] == TOC_INFO_V2 ? 3u : 2u;
+        if (d[0] == TOC_INFO_V2) {
+            fc_crtp_put_u16(r + 1, (uint16_t)count);
+        } else {
+            r[1] = (uint8_t)count;
+        }
+        if (at + 4u + n_extra > FC_CRTP_MAX_DATA) {
+            return 0;
+        }
+        fc_crtp_put_u32(r + at, fc_crtp_toc_crc(toc, count));
+        if (n_extra > 0) {
+            memcpy(r + at + 4u, extra, n_extra);
+        }
+        return at + 4u + n_extra;
+    }
+    uint32_t id, at;
+    if (d[0] == TOC_ITEM_V2 && n >= 3) {
+        id = fc_crtp_get_u16(d + 1);
+        fc_crtp_put_u16(r + 1, (uint16_t)id);
+        at = 3;
+    } else if (d[0] == TOC_ITEM_V1 && n >= 2) {
+        id = d[1];
+        r[1] = d[1];
+        at = 2;
+    } else {
+        return 0;
+    }
+    if (id >= count) {
+        return 0;
+    }
+    return at + fc_crtp_toc_element(&toc[id], r + at, FC_CRTP_MAX_DATA - at);
+}

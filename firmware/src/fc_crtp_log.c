@@ -12,10 +12,6 @@
 #define CH_TOC 0
 #define CH_SETTINGS 1
 #define CH_DATA 2
-#define TOC_ITEM_V1 0
-#define TOC_INFO_V1 1
-#define TOC_ITEM_V2 2
-#define TOC_INFO_V2 3
 #define CMD_CREATE 0
 #define CMD_APPEND 1
 #define CMD_DELETE 2
@@ -35,11 +31,6 @@
 #define LT_FLOAT 0x07
 #define LT_FP16 0x08
 
-typedef struct {
-    const char *group, *name;
-    uint8_t type;
-} toc_entry;
-
 enum {
     V_X, V_Y, V_Z, V_VX, V_VY, V_VZ, V_ROLL, V_PITCH, V_YAW, V_QX, V_QY, V_QZ, V_QW,
     V_VARPX, V_VARPY, V_VARPZ, V_VBAT, V_PMSTATE, V_GYROX, V_GYROY, V_GYROZ,
@@ -48,7 +39,7 @@ enum {
     V_OMEGA1, V_OMEGA2, V_OMEGA3, V_OMEGA4, V_TRAJSTART, V_TRAJSTARTUS, V_COUNT
 };
 
-static const toc_entry LOG_TOC[V_COUNT] = {
+static const fc_crtp_toc_entry LOG_TOC[V_COUNT] = {
     {"stateEstimate", "x", LT_FLOAT}, {"stateEstimate", "y", LT_FLOAT},
     {"stateEstimate", "z", LT_FLOAT}, {"stateEstimate", "vx", LT_FLOAT},
     {"stateEstimate", "vy", LT_FLOAT}, {"stateEstimate", "vz", LT_FLOAT},
@@ -81,79 +72,18 @@ static uint32_t type_size(uint8_t t) {
     }
 }
 
-static uint32_t str_len(const char *t) {
-    uint32_t n = 0;
-    while (t[n] != 0 && n < 64) {
-        n++;
-    }
-    return n;
-}
-
-/* type, group, NUL, name, NUL: the element as cflib parses it (and as the CRC covers). */
-static uint32_t toc_element(uint8_t type, const char *group, const char *name, uint8_t *out, uint32_t cap) {
-    uint32_t g = str_len(group), m = str_len(name);
-    if (3u + g + m > cap) {
-        return 0;
-    }
-    out[0] = type;
-    memcpy(out + 1, group, g);
-    out[1 + g] = 0;
-    memcpy(out + 2 + g, name, m);
-    out[2 + g + m] = 0;
-    return 3u + g + m;
-}
-
 uint16_t fc_crtp_log_toc_count(void) { return (uint16_t)V_COUNT; }
 
-uint32_t fc_crtp_log_toc_crc(void) {
-    uint32_t crc = 0;
-    uint8_t buf[FC_CRTP_MAX_DATA];
-    for (uint32_t i = 0; i < V_COUNT; i++) {
-        uint32_t n = toc_element(LOG_TOC[i].type, LOG_TOC[i].group, LOG_TOC[i].name, buf, sizeof(buf));
-        crc = fc_crtp_crc32(crc, buf, n);
-    }
-    return crc;
-}
+uint32_t fc_crtp_log_toc_crc(void) { return fc_crtp_toc_crc(LOG_TOC, V_COUNT); }
 
 static int toc_packet(fc_crtp *s, const uint8_t *d, uint32_t n) {
+    static const uint8_t blocks[2] = {FC_CRTP_LOG_BLOCKS, FC_CRTP_LOG_BLOCK_BYTES}; /* sizes */
     uint8_t r[FC_CRTP_MAX_DATA];
-    if (n < 1) {
-        return FC_ERR_INVALID;
+    uint32_t m = fc_crtp_toc_answer(LOG_TOC, V_COUNT, d, n, blocks, sizeof(blocks), r);
+    if (m == 0) {
+        return FC_ERR_INVALID; /* the stock vehicle does not answer an unknown id either */
     }
-    r[0] = d[0];
-    if (d[0] == TOC_INFO_V2 || d[0] == TOC_INFO_V1) {
-        uint32_t at = 1;
-        if (d[0] == TOC_INFO_V2) {
-            fc_crtp_put_u16(r + 1, V_COUNT);
-            at = 3;
-        } else {
-            r[1] = (uint8_t)V_COUNT;
-            at = 2;
-        }
-        fc_crtp_put_u32(r + at, fc_crtp_log_toc_crc());
-        r[at + 4] = FC_CRTP_LOG_BLOCKS;      /* blocks */
-        r[at + 5] = FC_CRTP_LOG_BLOCK_BYTES; /* variables per block */
-        (void)fc_crtp_reply(s, FC_CRTP_PORT_LOG, CH_TOC, r, at + 6);
-        return FC_OK;
-    }
-    uint32_t id, at;
-    if (d[0] == TOC_ITEM_V2 && n >= 3) {
-        id = fc_crtp_get_u16(d + 1);
-        fc_crtp_put_u16(r + 1, (uint16_t)id);
-        at = 3;
-    } else if (d[0] == TOC_ITEM_V1 && n >= 2) {
-        id = d[1];
-        r[1] = d[1];
-        at = 2;
-    } else {
-        return FC_ERR_INVALID;
-    }
-    if (id >= V_COUNT) {
-        return FC_ERR_INVALID; /* the stock vehicle does not answer either */
-    }
-    uint32_t m = toc_element(LOG_TOC[id].type, LOG_TOC[id].group, LOG_TOC[id].name, r + at,
-                             FC_CRTP_MAX_DATA - at);
-    (void)fc_crtp_reply(s, FC_CRTP_PORT_LOG, CH_TOC, r, at + m);
+    (void)fc_crtp_reply(s, FC_CRTP_PORT_LOG, CH_TOC, r, m);
     return FC_OK;
 }
 

@@ -13,10 +13,6 @@
 #define CH_READ 1
 #define CH_WRITE 2
 #define CH_MISC 3
-#define TOC_ITEM_V1 0
-#define TOC_INFO_V1 1
-#define TOC_ITEM_V2 2
-#define TOC_INFO_V2 3
 #define MISC_SETBYNAME 0
 #define MISC_EXT_V1 2
 #define MISC_STORE 3
@@ -37,12 +33,7 @@ enum {
     P_DEF_RESULT, P_DEF_RULE, P_KP, P_KV = P_KP + 3, P_KR = P_KV + 3, P_KW = P_KR + 3, P_COUNT = P_KW + 3
 };
 
-typedef struct {
-    const char *group, *name;
-    uint8_t type;
-} toc_entry;
-
-static const toc_entry PARAM_TOC[P_COUNT] = {
+static const fc_crtp_toc_entry PARAM_TOC[P_COUNT] = {
     {"commander", "enHighLevel", PT_U8},
     {"kalman", "resetEstimation", PT_U8},
     {"stabilizer", "estimator", PT_U8},
@@ -60,38 +51,9 @@ static const toc_entry PARAM_TOC[P_COUNT] = {
 
 #define GAIN_MAX 100.0f
 
-static uint32_t str_len(const char *t) {
-    uint32_t n = 0;
-    while (t[n] != 0 && n < 64) {
-        n++;
-    }
-    return n;
-}
-
-static uint32_t toc_element(uint32_t id, uint8_t *out, uint32_t cap) {
-    const toc_entry *e = &PARAM_TOC[id];
-    uint32_t g = str_len(e->group), m = str_len(e->name);
-    if (3u + g + m > cap) {
-        return 0;
-    }
-    out[0] = e->type;
-    memcpy(out + 1, e->group, g);
-    out[1 + g] = 0;
-    memcpy(out + 2 + g, e->name, m);
-    out[2 + g + m] = 0;
-    return 3u + g + m;
-}
-
 uint16_t fc_crtp_param_toc_count(void) { return (uint16_t)P_COUNT; }
 
-uint32_t fc_crtp_param_toc_crc(void) {
-    uint32_t crc = 0;
-    uint8_t buf[FC_CRTP_MAX_DATA];
-    for (uint32_t i = 0; i < P_COUNT; i++) {
-        crc = fc_crtp_crc32(crc, buf, toc_element(i, buf, sizeof(buf)));
-    }
-    return crc;
-}
+uint32_t fc_crtp_param_toc_crc(void) { return fc_crtp_toc_crc(PARAM_TOC, P_COUNT); }
 
 static uint32_t value_size(uint32_t id) {
     switch (PARAM_TOC[id].type & 0x0Fu) {
@@ -170,34 +132,11 @@ static void apply(fc_crtp *s, uint32_t id, const uint8_t *v) {
 
 static int toc_packet(fc_crtp *s, const uint8_t *d, uint32_t n) {
     uint8_t r[FC_CRTP_MAX_DATA];
-    if (n < 1) {
+    uint32_t m = fc_crtp_toc_answer(PARAM_TOC, P_COUNT, d, n, 0, 0, r);
+    if (m == 0) {
         return FC_ERR_INVALID;
     }
-    r[0] = d[0];
-    if (d[0] == TOC_INFO_V2 || d[0] == TOC_INFO_V1) {
-        uint32_t at = d[0] == TOC_INFO_V2 ? 3u : 2u;
-        if (d[0] == TOC_INFO_V2) fc_crtp_put_u16(r + 1, P_COUNT);
-        else r[1] = (uint8_t)P_COUNT;
-        fc_crtp_put_u32(r + at, fc_crtp_param_toc_crc());
-        (void)fc_crtp_reply(s, FC_CRTP_PORT_PARAM, CH_TOC, r, at + 4);
-        return FC_OK;
-    }
-    uint32_t id, at;
-    if (d[0] == TOC_ITEM_V2 && n >= 3) {
-        id = fc_crtp_get_u16(d + 1);
-        at = 3;
-        fc_crtp_put_u16(r + 1, (uint16_t)id);
-    } else if (d[0] == TOC_ITEM_V1 && n >= 2) {
-        id = d[1];
-        at = 2;
-        r[1] = d[1];
-    } else {
-        return FC_ERR_INVALID;
-    }
-    if (id >= P_COUNT) {
-        return FC_ERR_INVALID;
-    }
-    (void)fc_crtp_reply(s, FC_CRTP_PORT_PARAM, CH_TOC, r, at + toc_element(id, r + at, FC_CRTP_MAX_DATA - at));
+    (void)fc_crtp_reply(s, FC_CRTP_PORT_PARAM, CH_TOC, r, m);
     return FC_OK;
 }
 
@@ -250,8 +189,8 @@ static int set_by_name(fc_crtp *s, const uint8_t *d, uint32_t n) {
     }
     uint8_t err = FC_CRTP_ENOENT;
     for (uint32_t id = 0; id < P_COUNT; id++) {
-        const toc_entry *e = &PARAM_TOC[id];
-        if (str_len(e->group) != g - 1 || str_len(e->name) != m - g - 1 ||
+        const fc_crtp_toc_entry *e = &PARAM_TOC[id];
+        if (fc_crtp_name_len(e->group) != g - 1 || fc_crtp_name_len(e->name) != m - g - 1 ||
             memcmp(e->group, d + 1, g - 1) != 0 || memcmp(e->name, d + g + 1, m - g - 1) != 0) {
             continue;
         }

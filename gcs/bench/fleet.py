@@ -26,7 +26,9 @@ started in sync, and land.
                   machine draws less often, never drops a frame; draw_step_cpu_ms: the
                   CPU time of one step over all vehicles); lost: frames the stamping
                   subscriber (its own session) saw during the window that never
-                  reached the page's state (matched by vehicle and time_usec);
+                  reached the page's state (matched by vehicle and time_usec; the
+                  consumer waits up to 30 s for the window's last frame of each
+                  vehicle: a frame later than that counts as lost);
                   min and mean over the vehicles
 
 A wall-clock figure on a shared machine: a benchmark, not a test."""
@@ -83,14 +85,16 @@ class _PageFeed:
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
         _read_ready(self.proc, "the page's telemetry consumer", timeout=60.0)
 
-    def mark(self, name: str) -> None:
-        self.proc.stdin.write(f"{name}\n".encode())
+    def mark(self, name: str, payload: str = "") -> None:
+        self.proc.stdin.write(f"{name} {payload}\n".encode())
         self.proc.stdin.flush()
 
     def figures(self, seen: dict, window_s: float) -> dict:
         """seen: vehicle id -> time_usec of the estimate frames stamped in the window."""
         import json
 
+        if self.proc.poll() is None:  # the window's last frames: the consumer waits for them (30 s at most)
+            self.mark("end", json.dumps({str(v): max(ts) for v, ts in seen.items() if ts}))
         self.close()
         with open(self.out) as f:
             doc = json.load(f)
@@ -199,7 +203,7 @@ def _fly(sim, fleet, stamps, page=None) -> dict:
     stamps.on = False
     window = time.monotonic() - t_flight
     if page is not None:
-        page.mark("end")
+        page.mark("window")  # the drawn counts' end; "end" (figures) names the window's last frames
     lost = sum(vs[v].lost - lost0[v] for v in ids)
     rx = sum(vs[v].frames_rx - rx0[v] for v in ids)
     try:  # the figures are taken; the SITL processes are stopped whatever happens here

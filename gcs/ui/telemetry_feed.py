@@ -116,12 +116,31 @@ class TelemetryFeed:
 # python -m gcs.ui.telemetry_feed --connect tcp/127.0.0.1:PORT --ids 1,2,3 --out FILE:
 # a routed fleet session (as `gcs serve --connect` opens), a feed and a VehicleView per
 # vehicle on a viser server of its own (loopback, no browser), drawn at TELEMETRY_HZ.
-# Prints READY; on stdin, "start" and "end" mark the counting window ("count" prints
-# COUNT <estimate frames taken so far> <latest time_usec taken>); END_GRACE_S after "end" it writes {"stamps": {id: [time_usec...]}, "drawn": {id: draws in the window},
-# "draws_per_s", "draw_step_cpu_ms": CPU time of one draw step} to FILE and exits.
+# Prints READY; on stdin, "start" and "window" (or "end") mark the window the draws
+# are counted in ("count" prints
+# COUNT <estimate frames taken so far> <latest time_usec taken>). "end" may carry a JSON
+# object {vehicle id: time_usec of its last frame in the window}: the consumer then goes
+# on until it has taken a frame that late of every vehicle (at most LATE_S: a frame
+# later than that counts as lost), else END_GRACE_S. Then it writes {"stamps": {id:
+# [time_usec...]}, "drawn": {id: draws in the window}, "draws_per_s",
+# "draw_step_cpu_ms": CPU time of one draw step} to FILE and exits.
 
 
 END_GRACE_S = 1.0
+LATE_S = 30.0
+
+
+def _wait_for_last(feed, last: dict) -> None:
+    """Until every vehicle's latest taken frame is at least last[id] (the window's end)."""
+    import time
+
+    deadline = time.monotonic() + LATE_S
+    while time.monotonic() < deadline:
+        with feed.lock:
+            feeds = dict(feed.feeds)
+        if all(feeds[int(v)].last_t_us >= int(t) for v, t in last.items() if int(v) in feeds):
+            return
+        time.sleep(0.05)  # the draw loop takes the frames; this only looks
 
 
 def _draw_loop(feed, views, hz: float, stop: threading.Event, cpu: list) -> None:
@@ -171,21 +190,26 @@ def main(argv=None) -> int:
     thread.start()
     print(f"READY vehicles={len(ids)}", flush=True)
     marks = {}
+    last = None
     for line in sys.stdin:
-        word = line.strip()
-        if word in ("start", "end"):
+        word, _, rest = line.strip().partition(" ")
+        if word in ("start", "window", "end"):
             marks[word] = ({vid: f.drawn for vid, f in feed.feeds.items()}, feed.draws, time.monotonic(), cpu[0])
         if word == "count":
-            last = max((f.last_t_us for f in feed.feeds.values()), default=0)
-            print(f"COUNT {sum(f.received for f in feed.feeds.values())} {last}", flush=True)
+            newest = max((f.last_t_us for f in feed.feeds.values()), default=0)
+            print(f"COUNT {sum(f.received for f in feed.feeds.values())} {newest}", flush=True)
         if word == "end":
+            last = json.loads(rest) if rest else None
             break
-    time.sleep(END_GRACE_S)  # frames of the window still on their way (later ones count as lost)
+    if last:
+        _wait_for_last(feed, last)
+    else:
+        time.sleep(END_GRACE_S)  # frames of the window still on their way
     stop.set()
     thread.join(5.0)
     feed.draw(views)  # the frames still queued
     if "start" in marks and "end" in marks:
-        (d0, n0, t0, c0), (d1, n1, t1, c1) = marks["start"], marks["end"]
+        (d0, n0, t0, c0), (d1, n1, t1, c1) = marks["start"], marks.get("window", marks["end"])
         doc = {"stamps": {str(v): sorted(f.stamps) for v, f in feed.feeds.items()},
                "drawn": {str(v): d1[v] - d0[v] for v in d1}, "draws_per_s": (n1 - n0) / max(t1 - t0, 1e-9),
                "draw_hz": TELEMETRY_HZ, "draw_step_cpu_ms": 1e3 * (c1 - c0) / max(n1 - n0, 1)}

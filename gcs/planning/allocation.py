@@ -105,7 +105,10 @@ def _polish(A, travel, start, route, end, ready):
 
 def _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed):
     """The ruin-and-recreate annealing (K.ruin_recreate) with its temperatures scaled by
-    the mean route time of the current solution; the number of accepted rounds."""
+    the mean route time of the current solution; the number of accepted rounds. Under a
+    finite cap, one chain keeps every route within it and one may cross it at a price
+    (CAP_PENALTY), from the same start: the better within the cap is kept (measured:
+    either alone loses a few per cent on some instances)."""
     if len(jobs) < 3 or rounds <= 0:
         return 0
     V = len(L)
@@ -113,8 +116,15 @@ def _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed):
     scale = max(EPS, sum(_route_time(A, st[k], list(R[k, :L[k]]), en[k], rd[k])[1] - rd[k] for k in range(V)) / V)
     q = max(2, min(RUIN_MAX, len(jobs) // 4))
     t_start, t_end = TEMPERATURES[objective]
-    return K.ruin_recreate(A, R, L, st, en, rd, cap, fixed, objective, nb, GRANULAR, rounds, q, STRING_MAX, FOLD_WEIGHT,
-                           SOFT_MAX, t_start * scale, t_end * scale, seed)
+    chains = []
+    for pen in ((0.0, CAP_PENALTY) if np.isfinite(cap) else (0.0,)):
+        Rc, Lc = R.copy(), L.copy()
+        kept = K.ruin_recreate(A, Rc, Lc, st, en, rd, cap, pen, fixed, objective, nb, GRANULAR, rounds, q, STRING_MAX,
+                               FOLD_WEIGHT, SOFT_MAX, t_start * scale, t_end * scale, seed)
+        chains.append((tuple(K._stage_key(A, Rc, Lc, st, en, rd, objective)), len(chains), Rc, Lc, kept))
+    _, _, Rb, Lb, kept = min(chains, key=lambda c: c[:2])
+    R[:], L[:] = Rb, Lb
+    return kept
 
 
 def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, rounds, seed):
@@ -148,6 +158,7 @@ def _stage(A, D, travel, starts, ready, ends, cap, fixed, jobs, objective, round
 
 NEIGHBOURS = 30  # jobs near a ruin's pivot whose routes lose a string
 GRANULAR = 30  # the recreate tries the gaps next to this many nearest jobs (0: every gap)
+CAP_PENALTY = 0.5  # the second chain's price of a second over the cap
 RUIN_MAX = 12  # jobs out per ruin, at most
 STRING_MAX = 6  # consecutive jobs out of one route, at most
 FOLD_WEIGHT = 0.1  # weight of the next key in the annealing's folded objective

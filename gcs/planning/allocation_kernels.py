@@ -567,11 +567,11 @@ def _gaps(R, L, nb, u, granular, route_of, pos_of, ks, gs):
 
 
 @njit(cache=True)
-def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far, nb, granular,
-              route_of, pos_of):
-    """Insert the removed jobs one by one where the folded key grows least (among
-    `_gaps`; a few blinked at random), in a random, far-first or near-first order;
-    False when one fits nowhere within the cap."""
+def _recreate(A, R, L, starts, ends, ready, done, final, cap, pen, objective, w, inv, nsq, out, nout, far, nb,
+              granular, route_of, pos_of):
+    """Insert the removed jobs one by one where the folded key (plus pen times the time
+    over the cap; pen = 0: a hard cap) grows least, among `_gaps`, a few blinked at
+    random, in a random, far-first or near-first order; False when one fits nowhere."""
     mode = np.random.randint(3)
     keys = np.random.random(nout) if mode == 0 else far[out[:nout]] * (1.0 if mode == 2 else -1.0)
     m = len(L)
@@ -579,16 +579,19 @@ def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv,
     gs = np.empty_like(ks)
     oth = np.empty((m, 3))
     for u in out[:nout][np.argsort(keys)]:
+        over = _over(final, cap)
         for k in range(m):
             oth[k, 0], oth[k, 1], oth[k, 2] = _others(done, final, ready, k, inv, nsq)
         bk, bg, bs, bd, bf = -1, -1, np.inf, 0.0, 0.0
         for c in range(_gaps(R, L, nb, u, granular, route_of, pos_of, ks, gs)):
             k, g = ks[c], gs[c]
             d, f = _insert_delta(A, R, L, starts, ends, final, k, g, u)
-            if f > cap + EPS:
+            if f > cap + EPS and pen == 0.0:
                 continue
             dd = _root(_soft(oth[k, 0], d, inv, nsq), inv, nsq) if objective == 0 else 0.0
             s = _scalar(objective, w, dd, _root(_soft(oth[k, 1], f, inv, nsq), inv, nsq), oth[k, 2] + f - ready[k])
+            if pen > 0.0:
+                s += pen * (over - max(0.0, final[k] - cap) + max(0.0, f - cap))
             if s < bs and np.random.random() >= BLINK:
                 bk, bg, bs, bd, bf = k, g, s, d, f
         if bk < 0:
@@ -602,20 +605,31 @@ def _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv,
 
 
 @njit(cache=True)
-def _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq):
-    _all_times(A, R, L, starts, ends, ready, done, final)
-    k0, k1, k2 = _key(done, final, ready, objective, -1, 0.0, 0.0, -1, 0.0, 0.0)
-    dagg, fagg, travel = _others(done, final, ready, -1, inv, nsq)
-    return _scalar(objective, w, _root(dagg, inv, nsq), _root(fagg, inv, nsq), travel), k0, k1, k2
+def _over(final, cap):
+    """Total time of the routes over the cap."""
+    s = 0.0
+    for f in final:
+        s += max(0.0, f - cap)
+    return s
 
 
 @njit(cache=True)
-def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, granular, iters, q, lmax, w, nsq, t0, t1,
-                  seed):
+def _folded(A, R, L, starts, ends, ready, done, final, cap, pen, objective, w, inv, nsq):
+    _all_times(A, R, L, starts, ends, ready, done, final)
+    k0, k1, k2 = _key(done, final, ready, objective, -1, 0.0, 0.0, -1, 0.0, 0.0)
+    dagg, fagg, travel = _others(done, final, ready, -1, inv, nsq)
+    s = _scalar(objective, w, _root(dagg, inv, nsq), _root(fagg, inv, nsq), travel)
+    return s + pen * _over(final, cap), k0, k1, k2
+
+
+@njit(cache=True)
+def ruin_recreate(A, R, L, starts, ends, ready, cap, pen, fixed, objective, nb, granular, iters, q, lmax, w, nsq, t0,
+                  t1, seed):
     """Simulated annealing over ruin (strings near a random job, `_ruin`) and recreate
     (`_recreate`): a new solution is accepted when its folded key is below the current
     one plus T ln(1/U), T cooling geometrically from t0 to t1 (a record-to-record
-    threshold); R, L end as the best by the stage's lexicographic key. Returns the
+    threshold), routes over the cap penalised by pen per second; R, L end as the best
+    within the cap by the stage's lexicographic key. Returns the
     number of accepted rounds."""
     np.random.seed(seed)
     m = len(L)
@@ -628,7 +642,7 @@ def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, granu
             far[R[k, p]] = A[starts[k], R[k, p]]
     _all_times(A, R, L, starts, ends, ready, done, final)
     inv = len(L) / max(EPS, np.sum(final - ready))  # the soft max on a scale near 1
-    cur, b0, b1, b2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq)
+    cur, b0, b1, b2 = _folded(A, R, L, starts, ends, ready, done, final, cap, pen, objective, w, inv, nsq)
     Rb, Lb, Rc, Lc = R.copy(), L.copy(), R.copy(), L.copy()
     movable = np.empty(R.size, np.int64)
     nm = 0
@@ -646,10 +660,10 @@ def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, granu
         nout = _ruin(R, L, fixed, nb, movable[np.random.randint(len(movable))], np.random.randint(1, q + 1), lmax,
                      route_of, pos_of, out)
         _all_times(A, R, L, starts, ends, ready, done, final)
-        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, objective, w, inv, nsq, out, nout, far, nb,
-                       granular, route_of, pos_of)
+        ok = _recreate(A, R, L, starts, ends, ready, done, final, cap, pen, objective, w, inv, nsq, out, nout, far,
+                       nb, granular, route_of, pos_of)
         if ok:
-            s, k0, k1, k2 = _folded(A, R, L, starts, ends, ready, done, final, objective, w, inv, nsq)
+            s, k0, k1, k2 = _folded(A, R, L, starts, ends, ready, done, final, cap, pen, objective, w, inv, nsq)
             ok = s < cur - temp * np.log(np.random.random())
         if not ok:
             R[:] = Rc
@@ -659,7 +673,7 @@ def ruin_recreate(A, R, L, starts, ends, ready, cap, fixed, objective, nb, granu
         cur = s
         Rc[:] = R
         Lc[:] = L
-        if _better(k0, k1, k2, b0, b1, b2):
+        if _better(k0, k1, k2, b0, b1, b2) and _over(final, cap) <= EPS * max(1.0, cap):
             b0, b1, b2 = k0, k1, k2
             Rb[:] = R
             Lb[:] = L

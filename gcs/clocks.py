@@ -78,8 +78,8 @@ class LockstepClock:
         self._acked: dict[int, int] = {vid: -1 for vid in self.ids}
         self._cv = threading.Condition()
         fleet.attach_clock(self)
-        self.barrier()
-        fleet.discard_pending_log()  # what came before time 0 depends on start-up order
+        self._grant(0, self.ids, log=False)  # after it, every frame sent before time 0 is in
+        fleet.restart_log()  # what came before time 0 depends on start-up order
 
     def now_us(self) -> int:
         return self.t_us
@@ -92,7 +92,7 @@ class LockstepClock:
                 self._acked[vid] = t_us
             self._cv.notify_all()
 
-    def _grant(self, t_us: int, ids) -> None:
+    def _grant(self, t_us: int, ids, log: bool = True) -> None:
         w0 = time.perf_counter()
         target = (t_us // TICK_US) * TICK_US
         with self._cv:
@@ -112,7 +112,8 @@ class LockstepClock:
                                        f"within {self.timeout:.0f} s")
                 self._cv.wait(left)
         self.t_us = max(self.t_us, target)
-        self.fleet.write_pending_log(ids, self.t_us)
+        if log:
+            self.fleet.write_pending_log(ids, self.t_us)
         self.wall_s += time.perf_counter() - w0
 
     def advance_to(self, t_us: int) -> None:

@@ -421,6 +421,14 @@ class Fleet:
                 for f in frames_:
                     self.tlog.write(f, t_us)
 
+    def restart_log(self) -> None:
+        """Lock-step, at time 0: forgets what the flight log holds (frames that came
+        before the clock attached, such as a vehicle's boot HEARTBEAT, in the order the
+        processes happened to start) and what is pending."""
+        self.discard_pending_log()
+        if self.tlog is not None:
+            self.tlog.truncate()
+
     def discard_pending_log(self) -> None:
         for v in list(self.vehicles.values()):
             with v.lock:

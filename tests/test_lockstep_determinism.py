@@ -65,3 +65,32 @@ def test_same_flight_log_while_both_cores_are_busy(tmp_path):
         busy = [flown(tmp_path, f"busy{i}", vehicles=3, sensors="uwb-toa", loss=0.3) for i in range(2)]
     for r in busy:
         assert r["log_sha256"] == quiet["log_sha256"], first_difference(quiet["log"], r["log"])
+
+
+def test_what_came_before_time_zero_is_not_in_the_log(tmp_path):
+    """A vehicle's boot HEARTBEAT reaches the ground before the lock-step clock attaches
+    or not, as the processes happen to start: the log begins at simulated time 0
+    whichever way it went (a frame logged before the clock is forgotten)."""
+    from gcs.fleet import Fleet
+    from gcs.logs.tlog import TlogWriter
+    from gcs.sitl import Simulation
+
+    tlog = TlogWriter(tmp_path / "boot.tlog")
+    sim = Simulation(2, sensors="perfect", lockstep=True, seed=3)
+    session = sim.ground_session()
+    fleet = Fleet(session, tlog=tlog, seed=3)
+    try:
+        sim.start()
+        fleet.wait_for(sim.ids, timeout=30.0)
+        tlog.write(b"\xfd\x09early-boot-frame", 123)  # as if a boot HEARTBEAT had come in time
+        clock = sim.attach(fleet)
+        assert tlog.frames == 0
+        clock.wait(0.1)
+    finally:
+        fleet.close()
+        sim.stop()
+        session.close()
+    tlog.close()
+    records = list(iter_records(tmp_path / "boot.tlog"))
+    assert records and all(r.t_us > 0 for r in records)  # stamped with granted instants only
+    assert all(b"early-boot-frame" not in r.frame for r in records)

@@ -160,6 +160,15 @@ class TlogWriter:
             self._f.write(_TS.pack(int(t_us)) + bytes(frame))
             self.frames += 1
 
+    def truncate(self) -> None:
+        """Forgets every record written so far (a lock-step flight's log starts at
+        simulated time 0: what came before depends on start-up order)."""
+        with self._lock:
+            if not self._f.closed:
+                self._f.seek(0)
+                self._f.truncate()
+                self.frames = 0
+
     def flush(self) -> None:
         with self._lock:
             if not self._f.closed:

@@ -12,7 +12,7 @@ co-simulation: it grants simulated time to every vehicle with a SIM_CLOCK frame 
 through the vehicle's own link (gcs.fleet.Vehicle.send_clock), so the grant follows
 every frame the ground sent before it, and it waits for each vehicle's SIM_CLOCK
 answer, which follows every frame the vehicle produced up to the granted instant
-(firmware/sitl/sitl_main.c, run_lockstep). The ground's time is the simulated time
+(firmware/sitl/sitl_main.c run_lockstep, sitl_input.c). The ground's time is the simulated time
 since the vehicles' boot. After each grant the fleet writes what the vehicles sent
 during it to the flight log, vehicle by vehicle, stamped with the granted instant:
 two runs with the same seed give the same log.

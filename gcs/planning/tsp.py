@@ -19,9 +19,10 @@ Solvers
   priority classes the ILS alone misses the optimum on a few percent of small
   instances, see tests), `ils` above.
 - `ils`: iterated local search, 2-opt, Or-opt and Or-3opt (segment insertion of any
-  length) moves inside priority segments driven by neighbour lists with don't-look
-  bits, perturbed by segment-local double bridges (the local-search hybrid the
-  thesis's Moscato reference suggests). Kernels: `gcs.planning.tsp_kernels`.
+  length) moves inside priority segments driven by neighbour lists (own class and
+  adjacent classes) with don't-look bits, perturbed by double bridges inside a
+  priority segment (the local-search hybrid the thesis's Moscato reference
+  suggests), the tour cost kept by the moves' gains. Kernels: `gcs.planning.tsp_kernels`.
 """
 
 from __future__ import annotations
@@ -137,27 +138,49 @@ def thesis_ga(
 
 
 def default_iterations(n_jobs: int) -> int:
-    """Kicks of the ILS: enough for the targets of issue 3 measured by `gcs bench tsp`."""
-    return int(max(200, 25 * n_jobs))
+    """Kicks of the ILS: 25 per job on small instances (the targets of issue 3), 10 per
+    job plus 400 from about 27 jobs on (a double bridge costs about 3 segment swaps:
+    N = 200 with three classes then stays within 50 ms; issue 15, `gcs bench tsp`)."""
+    return int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
 
 
 RESTART_AFTER = 1000  # kicks without a new best before the ILS goes back to it (measured: gcs bench tsp)
 
 
-def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=10) -> TourResult:
-    """Iterated local search (default solver), class order respected."""
+def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=10,
+        adjacent_neighbours=None, kick_len=None, accept_worse=None, bridge_kicks=None) -> TourResult:
+    """Iterated local search (default solver), class order respected. `neighbours`
+    nearest of the same class and `adjacent_neighbours` of the adjacent classes per
+    node; kicks span at most `kick_len` positions, a share `bridge_kicks` of them
+    double bridges (the rest segment swaps and reversals); `accept_worse` is the
+    chance of keeping a tour up to 2 % worse than the best (defaults: `_ils_settings`)."""
     c, cls = _internal(cost, priorities, closed)
     n = c.shape[0]
     n_jobs = np.asarray(cost).shape[0] - 1
     iters = default_iterations(n_jobs) if iterations is None else int(iterations)
+    k_adj, kick, worse, p_bridge = _ils_settings(n_jobs, adjacent_neighbours, kick_len, accept_worse, bridge_kicks)
     t0 = time.perf_counter()
     if n_jobs <= 2 and closed or n_jobs <= 1:
         t = _initial_sorted(cls)
     else:
         fixed_hi = n - 1 if closed else n - 2
-        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), fixed_hi, 1 << 30, 0.05, 0.02, RESTART_AFTER)
+        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER, p_bridge)
     ms = (time.perf_counter() - t0) * 1e3
     return _result(t, c, cls, closed, "ils", ms)
+
+
+def _ils_settings(n_jobs, adjacent_neighbours, kick_len, accept_worse, bridge_kicks):
+    """Measured defaults (`gcs bench tsp`) for the settings left as None."""
+    # measured at N = 200 / 1000 against LKH (issue 15): 5 adjacent-class neighbours
+    # beside 10 of the own class, 0.33 % instead of 0.41 % with three classes; true
+    # double bridges only (segment swaps are undone by Or-3opt), 0.03 % instead of
+    # 0.14 % without classes and 0.08 % instead of 0.33 % with three, at equal kicks;
+    # bridges limited to 50 or 100 positions were worse at N = 1000 (0.73, 0.33 %)
+    k_adj = 5 if adjacent_neighbours is None else int(adjacent_neighbours)
+    kick = (1 << 30) if kick_len is None else int(kick_len)
+    worse = 0.05 if accept_worse is None else float(accept_worse)
+    p_bridge = 1.0 if bridge_kicks is None else float(bridge_kicks)
+    return k_adj, kick, worse, p_bridge
 
 
 def solve(cost, priorities=None, closed=True, solver=DEFAULT_SOLVER, seed=0, **kw) -> TourResult:

@@ -206,24 +206,51 @@ def _thesis_ga(c, cls, pop_size, max_gen, eps_h, eps_d, w_min, seed):
 
 
 @nb.njit(cache=True)
-def _neighbours(c, cls, k):
-    """k nearest nodes of the same or an adjacent class (the only useful new edges)."""
+def _nearest_of(c, a, cand, m, k, out, start):
+    """The k nodes of cand[:m] nearest to a, written to out[start:], sorted."""
+    d = np.empty(m)
+    for q in range(m):
+        d[q] = c[a, cand[q]]
+    order = np.argsort(d)
+    for q in range(min(k, m)):
+        out[start + q] = cand[order[q]]
+    return min(k, m)
+
+
+@nb.njit(cache=True)
+def _neighbours(c, cls, k, k_adj):
+    """Per node, its k nearest nodes of the same class and its k_adj nearest of an
+    adjacent class (only those make useful new edges: every move keeps the class
+    order, and a plain k-nearest list would be mostly other classes'), merged by
+    distance (a node alone in its class, like the start, gets k + k_adj of the
+    adjacent classes). -1 pads short lists."""
     n = c.shape[0]
-    k = min(k, n - 1)
-    nb_ = np.full((n, k), -1, np.int64)
+    width = min(k + k_adj, n - 1)
+    nb_ = np.full((n, width), -1, np.int64)
+    same = np.empty(n, np.int64)
+    adj = np.empty(n, np.int64)
+    row = np.empty(k + k_adj, np.int64)
+    top = cls.max()  # the last class is adjacent to the start's class 0 (closing edge)
     for a in range(n):
-        cand = np.empty(n, np.int64)
-        m = 0
+        ms = ma = 0
         for b in range(n):
-            if b != a and abs(cls[b] - cls[a]) <= 1:
-                cand[m] = b
-                m += 1
-        d = np.empty(m)
-        for q in range(m):
-            d[q] = c[a, cand[q]]
+            d_cls = abs(cls[b] - cls[a])
+            if b == a:
+                continue
+            if d_cls == 0:
+                same[ms] = b
+                ms += 1
+            elif d_cls == 1 or d_cls == top:
+                adj[ma] = b
+                ma += 1
+        got = _nearest_of(c, a, same, ms, k, row, 0)
+        got += _nearest_of(c, a, adj, ma, k + k_adj - got, row, got)
+        d = np.empty(got)
+        for q in range(got):
+            d[q] = c[a, row[q]]
         order = np.argsort(d)
-        for q in range(min(k, m)):
-            nb_[a, q] = cand[order[q]]
+        for q in range(min(got, width)):
+            nb_[a, q] = row[order[q]]
     return nb_
 
 
@@ -283,10 +310,10 @@ def _gap_ok(t, cls, q, k, closed_gap_cls):
 def _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg):
     """Exact best orientation of every priority segment (each kept as a path, run
     forwards or backwards), by dynamic programming over the segments: only the edges
-    between segments change. Returns True when the tour improved."""
+    between segments change. Returns the gain (0 when no segment turned)."""
     n = t.shape[0]
     if n_seg == 0:
-        return False
+        return 0.0
     INF = 1e308
     # cost[k, o]: best cost of the boundary edges up to segment k ending in orientation o
     cost = np.full((n_seg, 2), INF)
@@ -322,13 +349,13 @@ def _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg):
         if k == last or seg_lo[k + 1] != seg_hi[k] + 1:
             cur += c[t[seg_hi[k]], t[(seg_hi[k] + 1) % n]]
     if best_v >= cur - 1e-10:
-        return False
+        return 0.0
     o = best_o
     for k in range(last, -1, -1):
         if o == 1:
             _reverse(t, pos, seg_lo[k], seg_hi[k])
         o = arg[k, o]
-    return True
+    return cur - best_v
 
 
 
@@ -350,11 +377,11 @@ def _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     with i = pos[a] and cuts after positions i < j < k, swap S1 = t[i+1..j] and
     S2 = t[j+1..k]: edges (a, t[j+1]), (t[k], t[i+1]), (t[j], t[k+1]) replace the
     three cut ones. t[j+1] is a neighbour of a, t[k] a neighbour of t[i+1], and both
-    partial gains must stay positive (Lin and Kernighan's rule); True when moved."""
+    partial gains must stay positive (Lin and Kernighan's rule); returns the gain."""
     n = t.shape[0]
     i = pos[a]
     if i + 1 < fixed_lo or i + 1 > fixed_hi:
-        return False
+        return 0.0
     sa = t[i + 1]
     d1 = c[a, sa]
     k_cls = cls[sa]
@@ -381,19 +408,20 @@ def _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
             if kk < j1 or kk > fixed_hi or cls[c2] != k_cls:
                 continue
             nk = t[(kk + 1) % n]
-            if g2 + c[c2, nk] - c[pc1, nk] > GAIN_EPS:
+            gain = g2 + c[c2, nk] - c[pc1, nk]
+            if gain > GAIN_EPS:
                 _rotate_left(t, pos, i + 1, kk, j1 - i - 1)
                 for node in (a, sa, pc1, c1, c2, nk):
                     _push(queue, inq, ht, node)
-                return True
-    return False
+                return gain
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")  # hot: a call per node costs ~2x
 def _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     """First improving 2-opt move at node a, on either of its tour edges: the new edge
     goes to a neighbour-list candidate, the reversal stays inside one priority
-    segment. True when a move was made."""
+    segment. Returns the gain (0 when no move was made)."""
     n = t.shape[0]
     i = pos[a]
     for direction in range(2):
@@ -414,22 +442,23 @@ def _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                 p1, p2 = (i - 1, j - 1) if j > i else (j - 1, i - 1)
             if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[t[p1 + 1]] != cls[t[p2]]:
                 continue
-            if dab + c[cc, dn] - c[a, cc] - c[b, dn] > GAIN_EPS:
+            gain = dab + c[cc, dn] - c[a, cc] - c[b, dn]
+            if gain > GAIN_EPS:
                 u, v, w, x = t[p1], t[(p2 + 1) % n], t[p1 + 1], t[p2]
                 _reverse(t, pos, p1 + 1, p2)
                 _push(queue, inq, ht, u)
                 _push(queue, inq, ht, v)
                 _push(queue, inq, ht, w)
                 _push(queue, inq, ht, x)
-                return True
-    return False
+                return gain
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")  # hot: a call per node costs ~2x
 def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     """Or-opt at node a: a segment t[s..e] of 1..OR_OPT_MAX nodes of one class that
     starts or ends at a moves, reversed or not, to the first gap beside a neighbour of
-    one of its end nodes where it shortens the tour. True when moved. (One function:
+    one of its end nodes where it shortens the tour. Returns the gain (0: no move). (One function:
     numba does not inline calls, and a call per segment costs ~2x here.)"""
     n = t.shape[0]
     i = pos[a]
@@ -460,7 +489,8 @@ def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                             continue
                         u, v = t[gq], t[(gq + 1) % n]
                         add = c[u, e0] + c[s0, v] - c[u, v] if opt == 1 else c[u, s0] + c[e0, v] - c[u, v]
-                        if remove_gain - add > GAIN_EPS:
+                        gain = remove_gain - add
+                        if gain > GAIN_EPS:
                             _move_segment(t, pos, s, e, gq, opt == 1)
                             _push(queue, inq, ht, pv)
                             _push(queue, inq, ht, nx)
@@ -468,27 +498,31 @@ def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                             _push(queue, inq, ht, v)
                             _push(queue, inq, ht, s0)
                             _push(queue, inq, ht, e0)
-                            return True
-    return False
+                            return gain
+    return 0.0
 
 
 @nb.njit(cache=True)
 def _local_search(t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     """2-opt, Or-opt and Or-3opt inside priority segments, neighbour lists, don't-look
     bits (the queue holds the nodes whose edges changed). Moves never touch positions
-    < fixed_lo or > fixed_hi."""
+    < fixed_lo or > fixed_hi. Returns the total gain."""
     n = t.shape[0]
+    total = 0.0
     while ht[0] < ht[1]:
         a = queue[ht[0] % n]
         ht[0] += 1
         inq[a] = False
         while True:
-            if _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
-                continue
-            if _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
-                continue
-            if not (USE_OR3OPT and _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)):
+            g = _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
+            if g == 0.0:
+                g = _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
+            if g == 0.0 and USE_OR3OPT:
+                g = _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
+            if g == 0.0:
                 break
+            total += g
+    return total
 
 
 @nb.njit(cache=True)
@@ -589,6 +623,71 @@ def _reverse_kick(t, pos, x, z, a, b, seg_lo, seg_hi, queue, inq, ht):
 
 
 @nb.njit(cache=True)
+def _draw_bridge(a, b, kick_len):
+    """Cuts x < y < w < z of a double bridge inside [a, b]: three blocks of
+    total length m <= kick_len at a random place; x < 0 when [a, b] is too short."""
+    span = b - a + 1
+    top = min(span, kick_len)
+    if top < 3:
+        return -1, 0, 0, 0
+    m = 3 + np.random.randint(0, top - 2)
+    x = a + np.random.randint(0, span - m + 1)
+    i1 = 1 + np.random.randint(0, m - 1)  # two distinct inner cuts in 1..m-1
+    i2 = 1 + np.random.randint(0, m - 2)
+    i2 += i2 >= i1
+    return x, x + min(i1, i2), x + max(i1, i2), x + m
+
+
+@nb.njit(cache=True)
+def _double_bridge4(t, pos, x, y, w, z, queue, inq, ht):
+    """The double bridge (Martin, Otto and Felten): blocks B C D = t[x..y-1],
+    t[y..w-1], t[w..z-1] become D C B: four edges change (fewer when blocks are
+    single nodes), and no improving 2-opt, Or-opt or Or-3opt move undoes it in one
+    step, where the segment swap B C -> C B is itself an Or-3opt move."""
+    blk = t[x:z].copy()
+    q = x
+    for r in range(w - x, z - x):
+        t[q] = blk[r]
+        q += 1
+    for r in range(y - x, w - x):
+        t[q] = blk[r]
+        q += 1
+    for r in range(0, y - x):
+        t[q] = blk[r]
+        q += 1
+    for r in range(x, z):
+        pos[t[r]] = r
+    m = z - x
+    _push_all(queue, inq, ht, t, (x - 1, x, z - 1, z, x + z - w - 1, x + z - w, x + m - (y - x) - 1, x + m - (y - x)))
+
+
+@nb.njit(cache=True)
+def _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, inq, ht):
+    """One perturbation: a double bridge of at most kick_len positions inside a
+    priority segment (probability p_bridge), else a segment swap or a reversal.
+    Returns (kicked, cost change, whether the change is known): False when the draw
+    did not fit; the change of the other kicks is left to a full tour_cost."""
+    p = cand[np.random.randint(0, cand.size)]
+    if np.random.random() < p_bridge:
+        x, y, w, z = _draw_bridge(lo[p], hi[p], kick_len)
+        if x < 0:
+            return False, 0.0, True
+        n = t.shape[0]
+        a, b, d, e, f, g, h, k = t[x - 1], t[x], t[y - 1], t[y], t[w - 1], t[w], t[z - 1], t[z % n]
+        delta = c[a, g] + c[h, e] + c[f, b] + c[d, k] - c[a, b] - c[d, e] - c[f, g] - c[h, k]
+        _double_bridge4(t, pos, x, y, w, z, queue, inq, ht)
+        return True, delta, True
+    x, l1, z = _draw_stretch(lo[p], hi[p], 1 << 30)
+    if x < 0:
+        return False, 0.0, True
+    if np.random.random() < 0.5:
+        _double_bridge(t, pos, x, l1, z, queue, inq, ht)
+    else:
+        _reverse_kick(t, pos, x, z, lo[p], hi[p], seg_lo, seg_hi, queue, inq, ht)
+    return True, 0.0, False
+
+
+@nb.njit(cache=True)
 def _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht):
     for q in range(seg_lo.shape[0]):
         _push_all(queue, inq, ht, t, (seg_lo[q], seg_hi[q], seg_lo[q] - 1, seg_hi[q] + 1))
@@ -597,15 +696,20 @@ def _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht):
 @nb.njit(cache=True)
 def _repair(t, pos, c, cls, nbr, queue, inq, ht, fixed_hi, seg_lo, seg_hi):
     """Local search after a kick, alternating with the exact segment orientation DP
-    until neither improves."""
+    until neither improves. Returns the total gain."""
     n_seg = seg_lo.shape[0]
+    gain = 0.0
     if n_seg > 1:  # let the other segments turn to fit the kick before repairing it
-        _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
+        gain += _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
         _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht)
-    _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
-    while n_seg > 1 and _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg):
+    gain += _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+    while n_seg > 1:
+        g = _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
+        if g == 0.0:
+            break
         _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht)
-        _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+        gain += g + _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+    return gain
 
 
 @nb.njit(cache=True)
@@ -616,14 +720,14 @@ def _restore(t, pos, src):
 
 
 @nb.njit(cache=True)
-def _ils(c, cls, iters, seed, k_nbr, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100):
+def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0):
     """Iterated local search: kick (segment-local double bridge or reversal), repair,
     accept improvements, ties and, with a small probability, slightly worse tours
     (escapes the small funnels of tiny instances); restart from the best after a
     stall of `restart_after` kicks."""
     np.random.seed(seed)
     n = c.shape[0]
-    nbr = _neighbours(c, cls, k_nbr)
+    nbr = _neighbours(c, cls, k_nbr, k_adj)
     t = _nearest_neighbour_start(c, cls)
     pos = np.empty(n, np.int64)
     pos[t] = np.arange(n)
@@ -642,20 +746,15 @@ def _ils(c, cls, iters, seed, k_nbr, fixed_hi, kick_len=1 << 30, accept_worse=0.
     stall = 0
     for _ in range(iters):
         saved[:] = t
-        p = cand[np.random.randint(0, cand.size)]
-        x, l1, z = _draw_stretch(lo[p], hi[p], kick_len)
-        if x < 0:
+        kicked, delta, known = _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, inq, ht)
+        if not kicked:
             continue
-        if np.random.random() < 0.5:
-            _double_bridge(t, pos, x, l1, z, queue, inq, ht)
-        else:
-            _reverse_kick(t, pos, x, z, lo[p], hi[p], seg_lo, seg_hi, queue, inq, ht)
-        _repair(t, pos, c, cls, nbr, queue, inq, ht, fixed_hi, seg_lo, seg_hi)
-        new = tour_cost(t, c)
+        gain = _repair(t, pos, c, cls, nbr, queue, inq, ht, fixed_hi, seg_lo, seg_hi)
+        new = cur + delta - gain if known else tour_cost(t, c)  # O(1) after a double bridge
         if new <= cur + 1e-9 or np.random.random() < accept_worse and new < best * (1.0 + worse_tol):
             cur = new
             if new < best - 1e-9:
-                best = new
+                best = cur = tour_cost(t, c)  # exact again: no drift of the running sums
                 best_t[:] = t
                 stall = 0
         else:

@@ -156,3 +156,45 @@ def test_ga_population_groups_of_four_and_seeded():
     assert a.order == b.order
     r = tsp.thesis_ga(c, pop_size=2 * 6 + 61)  # rounded up, still runs
     assert sorted(r.order) == list(range(1, 7))
+
+
+def test_double_bridge_is_a_four_change_and_its_cost_change_is_exact():
+    # B C D -> D C B inside a priority segment; the ILS keeps the tour cost by the
+    # kick's change minus the moves' gains, so the change must match tour_cost
+    rng = np.random.default_rng(5)
+    c = tsp.euclidean_cost(rng.uniform(0, 100, (30, 2)))
+    cls = np.r_[0, np.ones(29, np.int64)].astype(np.int64)
+    t = np.arange(30, dtype=np.int64)
+    pos = t.copy()
+    lo, hi, cand, slo, shi = tk._movable_segments(cls, t, 29)
+    queue, inq, ht = np.empty(30, np.int64), np.zeros(30, np.bool_), np.zeros(2, np.int64)
+    four = 0
+    for seed in range(20):
+        np.random.seed(seed)  # numba kernels draw from numpy's legacy generator
+        before = tsp.tour_cost(t, c)
+        old = t.copy()
+        kicked, delta, known = tk._kick(t, pos, c, lo, hi, cand, slo, shi, 1 << 30, 1.0, queue, inq, ht)
+        if not kicked:
+            continue
+        assert known and tsp.tour_cost(t, c) - before == pytest.approx(delta, abs=1e-9)
+        assert sorted(t) == list(range(30)) and t[0] == 0 and np.array_equal(pos[t], np.arange(30))
+        edges = lambda u: {tuple(sorted(e)) for e in zip(u, np.roll(u, -1))}  # noqa: E731
+        four += len(edges(old) - edges(t)) == 4  # a double bridge, not a (3-change) segment swap
+    assert four >= 15
+    x, y, w, z = 3, 6, 10, 15
+    t0 = np.arange(30, dtype=np.int64)
+    t1, p1 = t0.copy(), t0.copy()
+    tk._double_bridge4(t1, p1, x, y, w, z, queue, inq, ht)
+    assert list(t1) == list(t0[:x]) + list(t0[w:z]) + list(t0[y:w]) + list(t0[x:y]) + list(t0[z:])
+
+
+def test_neighbour_lists_hold_own_and_adjacent_classes():
+    rng = np.random.default_rng(6)
+    c = tsp.euclidean_cost(rng.uniform(0, 100, (60, 2)))
+    cc, cls = tsp._internal(c, list(rng.integers(1, 4, 59)), True)
+    nb = tk._neighbours(cc, cls, 6, 3)
+    for a in range(1, 60):
+        row = [b for b in nb[a] if b >= 0]
+        assert sum(cls[b] == cls[a] for b in row) == 6  # every class has > 6 members here
+        assert all(abs(cls[b] - cls[a]) <= 1 or {cls[a], cls[b]} == {0, 3} for b in row)
+        assert all(cc[a, x] <= cc[a, y] for x, y in zip(row, row[1:]))  # sorted: the moves stop early

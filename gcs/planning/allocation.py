@@ -105,22 +105,24 @@ def _polish(A, travel, start, route, end, ready):
 
 def _anneal(A, R, L, st, en, rd, cap, fixed, jobs, objective, rounds, seed):
     """The ruin-and-recreate annealing (K.ruin_recreate) with its temperatures scaled by
-    the mean route time of the current solution; the number of accepted rounds. Under a
-    finite cap, one chain keeps every route within it and one may cross it at a price
-    (CAP_PENALTY), from the same start: the better within the cap is kept (measured:
-    either alone loses a few per cent on some instances)."""
+    the mean route time of the current solution; the number of accepted rounds. Two
+    chains from the same start, the better kept (measured: either alone loses a few per
+    cent on some instances): under a finite cap, one keeps every route within it and one
+    may cross it at a price (CAP_PENALTY); without, two weights of the next key (FOLDS)."""
     if len(jobs) < 3 or rounds <= 0:
         return 0
     V = len(L)
     nb = K.neighbours(A, np.asarray(jobs, np.int64), min(NEIGHBOURS, len(jobs) - 1))
     scale = max(EPS, sum(_route_time(A, st[k], list(R[k, :L[k]]), en[k], rd[k])[1] - rd[k] for k in range(V)) / V)
-    q = max(2, min(RUIN_MAX, len(jobs) // 4))
+    ruin_max, string_max = (TOTAL_RUIN_MAX, TOTAL_STRING_MAX) if objective == 1 else (RUIN_MAX, STRING_MAX)
+    q = max(2, min(ruin_max, len(jobs) // 4))
     t_start, t_end = TEMPERATURES[objective]
     chains = []
-    for pen in ((0.0, CAP_PENALTY) if np.isfinite(cap) else (0.0,)):
+    settings = [(0.0, FOLD_WEIGHT), (CAP_PENALTY, FOLD_WEIGHT)] if np.isfinite(cap) else [(0.0, w) for w in FOLDS]
+    for pen, fold in settings:
         Rc, Lc = R.copy(), L.copy()
-        kept = K.ruin_recreate(A, Rc, Lc, st, en, rd, cap, pen, fixed, objective, nb, GRANULAR, rounds, q, STRING_MAX,
-                               FOLD_WEIGHT, SOFT_MAX, t_start * scale, t_end * scale, seed)
+        kept = K.ruin_recreate(A, Rc, Lc, st, en, rd, cap, pen, fixed, objective, nb, GRANULAR, rounds, q, string_max,
+                               fold, SOFT_MAX, t_start * scale, t_end * scale, seed)
         chains.append((tuple(K._stage_key(A, Rc, Lc, st, en, rd, objective)), len(chains), Rc, Lc, kept))
     _, _, Rb, Lb, kept = min(chains, key=lambda c: c[:2])
     R[:], L[:] = Rb, Lb
@@ -161,7 +163,10 @@ GRANULAR = 30  # the recreate tries the gaps next to this many nearest jobs (0: 
 CAP_PENALTY = 0.5  # the second chain's price of a second over the cap
 RUIN_MAX = 12  # jobs out per ruin, at most
 STRING_MAX = 6  # consecutive jobs out of one route, at most
+# the total objective under a cap gains from emptying whole routes: larger ruins (measured)
+TOTAL_RUIN_MAX, TOTAL_STRING_MAX = 24, 12
 FOLD_WEIGHT = 0.1  # weight of the next key in the annealing's folded objective
+FOLDS = (0.1, 0.03)  # the weights of the two chains without a cap
 SOFT_MAX = 0  # the annealing's longest route: a (2^SOFT_MAX)-norm of the routes' times; 0: the max
 # annealing temperatures (start, end), fractions of the mean route time, per objective
 # (minmax, total, makespan): the total has more even moves to cross, so a warmer search

@@ -44,7 +44,7 @@ COUNTER = r"""
 """
 
 
-from gcs.ui.fleet_panel import TELEMETRY_HZ  # noqa: E402  (light: the panel imports numpy only)
+from gcs.ui.telemetry_feed import TELEMETRY_HZ  # noqa: E402  (light: numpy and the dialect only)
 
 
 def add_arguments(p) -> None:

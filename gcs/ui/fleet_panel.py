@@ -18,12 +18,11 @@ import numpy as np
 
 from gcs.errors import InputError
 from gcs.ui.notify import notify
-from gcs.ui.telemetry_feed import TelemetryFeed
+from gcs.ui.telemetry_feed import TELEMETRY_HZ, TelemetryFeed
 from gcs.ui.vehicle_view import VehicleView
 
 _log = logging.getLogger(__name__)
 
-TELEMETRY_HZ = 40.0  # scene updates per vehicle and second
 STATUS_HZ = 4.0  # text and plot updates
 PLOT_WINDOW_S = 30.0
 ACTIONS = ("Upload", "Start", "Land", "Stop")

@@ -19,6 +19,8 @@ import numpy as np
 
 from gcs.link import dialect, frames
 
+TELEMETRY_HZ = 40.0  # scene updates per vehicle and second (the page's draw rate)
+
 
 class VehicleFeed:
     """One vehicle's frames into the page's state."""
@@ -168,7 +170,6 @@ def main(argv=None) -> int:
     from gcs.atomic import write_text_atomic
     from gcs.fleet import Fleet
     from gcs.link import transport
-    from gcs.ui.fleet_panel import TELEMETRY_HZ
     from gcs.ui.vehicle_view import VehicleView
 
     p = argparse.ArgumentParser(prog="python -m gcs.ui.telemetry_feed")

@@ -133,3 +133,17 @@ def test_annealing_keeps_bound_jobs_classes_and_the_cap():
         assert pr == sorted(pr)
     for k, r in enumerate(a.routes):
         assert a.finish_s[k] == pytest.approx(_route_time(inst, k, r))
+
+
+def test_soft_max_annealing_still_allocates(monkeypatch):
+    """The optional soft max (a 2^k-norm of the route times in the annealing) keeps the
+    allocation valid and no worse than local search alone."""
+    V = 3
+    inst = _instance(40, V, 12)
+    plain = al.allocate(inst, V, objective="makespan", seed=1, rounds=0)
+    monkeypatch.setattr(al, "SOFT_MAX", 3)
+    soft = al.allocate(inst, V, objective="makespan", seed=1)
+    assert sorted(u for r in soft.routes for u in r) == list(range(V, V + 40))
+    assert soft.makespan_s <= plain.makespan_s + 1e-9
+    for k, r in enumerate(soft.routes):
+        assert soft.finish_s[k] == pytest.approx(_route_time(inst, k, r))

@@ -4,10 +4,11 @@ and MAVLink 2 frames on fleet/<id>/mav/up, as the SITL's bridge sends them). The
 shows the battery, says when the vehicle lands for low battery (row and notification),
 takes every ODOMETRY frame into its state, and scales the position-error axis."""
 
-import time
 
 import numpy as np
 import pytest
+
+from tests.ui.waits import until
 
 from gcs.link import dialect, transport
 from gcs.ui.fleet_panel import error_axis_top, is_low_battery
@@ -17,11 +18,7 @@ WAIT_S = 60.0  # bounds that only decide a failure (a busy machine)
 
 
 def _until(cond, what: str, timeout: float = WAIT_S):
-    deadline = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > deadline:
-            pytest.fail(f"not within {timeout:g} s: {what}")
-        time.sleep(0.02)
+    until(cond, what, timeout, 0.02)
 
 
 class PlayedVehicle:

@@ -3,10 +3,11 @@ just above the low-battery threshold: it takes off, the core lands it for low ba
 (its STATUSTEXT WARNING "low battery: ..."), and the panel says so in the row and in a
 notification. No browser: the panel on a real viser server."""
 
-import time
 
 import numpy as np
 import pytest
+
+from tests.ui.waits import until
 
 from gcs.sitl import Simulation
 
@@ -16,11 +17,7 @@ WAIT_S = 180.0  # bounds that only decide a failure (a busy machine)
 
 
 def _until(cond, what: str, timeout: float = WAIT_S):
-    deadline = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > deadline:
-            pytest.fail(f"not within {timeout:g} s: {what}")
-        time.sleep(0.05)
+    until(cond, what, timeout, 0.05)
 
 
 def test_a_low_battery_landing_shows_in_the_fleet_tab():

@@ -58,3 +58,11 @@ VEHICLES: dict[str, dict] = _generate.vehicles(_par)
 # Table 6.1 (m): the UWB anchors the SITL ranges to when a mission names none
 UWB_ANCHORS_TABLE_6_1: tuple[tuple[float, float, float], ...] = tuple(
     tuple(float(v) for v in row) for row in _uwb["anchors_table_6_1"])
+
+# The battery: the SITL's model and the core's low-battery landing
+_bat = FACTS["battery"]
+BATTERY_FULL_V: float = float(_bat["full_v"])
+BATTERY_EMPTY_V: float = float(_bat["empty_v"])
+BATTERY_LOW_V: float = float(_bat["low_v"])
+BATTERY_HOVER_ENDURANCE_S: float = float(_bat["hover_endurance_s"])
+BATTERY_LOW_FRACTION: float = (BATTERY_LOW_V - BATTERY_EMPTY_V) / (BATTERY_FULL_V - BATTERY_EMPTY_V)

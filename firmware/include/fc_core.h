@@ -19,6 +19,7 @@
 #include "fc_lqr.h"
 #include "fc_madgwick.h"
 #include "fc_params.h"
+#include "fc_shared.h"
 #include "fc_power.h"
 #include "fc_rotor_ctrl.h"
 #include "fc_se3.h"
@@ -135,7 +136,7 @@ void fc_core_use_true_state(fc_core *c, int on);
  * (vehicle.endurance_s) still end before it. A named define beside the other
  * failsafe limits (FC_CORE_AID_LOST_LAND_US) rather than in the parameter sets:
  * it is a property of the battery, not of the airframe or the gains. */
-#define FC_CORE_LOW_BATTERY_V 3.06f
+#define FC_CORE_LOW_BATTERY_V ((float)FC_SHARED_BATTERY_LOW_V) /* facts.toml [battery] low_v */
 void fc_core_feed_battery(fc_core *c, uint64_t t_us, float volts);
 int fc_core_battery_low(const fc_core *c);
 

@@ -25,10 +25,12 @@
 
 #include <math.h>
 
-#define BATTERY_CAPACITY_J (0.25 * 3.7 * 3600.0)
-#define BATTERY_EMPTY_MV 3000.0
-#define BATTERY_SPAN_MV 1200.0
-#define HOVER_ENDURANCE_S 405.0
+#include "fc_shared.h" /* [battery] of facts.toml: the numbers above, one source with the ground */
+
+#define BATTERY_CAPACITY_J (FC_SHARED_BATTERY_CAPACITY_MAH * 1e-3 * FC_SHARED_BATTERY_NOMINAL_V * 3600.0)
+#define BATTERY_EMPTY_MV (FC_SHARED_BATTERY_EMPTY_V * 1e3)
+#define BATTERY_SPAN_MV (FC_SHARED_BATTERY_FULL_V * 1e3 - FC_SHARED_BATTERY_EMPTY_V * 1e3) /* 1200 exactly */
+#define HOVER_ENDURANCE_S FC_SHARED_BATTERY_HOVER_ENDURANCE_S
 
 static double shaft_power_w(const sitl_body_params *bp, const double w[4]) {
     double power = 0.0;

@@ -17,6 +17,8 @@ crazyflie2."""
 import numpy as np
 import pytest
 
+from gcs.facts import BATTERY_EMPTY_V, BATTERY_FULL_V, BATTERY_LOW_FRACTION, BATTERY_LOW_V
+
 from gcs.fleet import Fleet
 from gcs.flight_prep import arm_and_take_off, wait_until
 from gcs.link import dialect
@@ -27,9 +29,9 @@ from gcs.trajectory import hermite_piece
 pytestmark = pytest.mark.timeout(300)
 D = dialect.load()
 
-EMPTY_MV, FULL_MV = 3000.0, 4200.0     # sitl_battery.c: linear in the charge
-LOW_V = 3.06                            # FC_CORE_LOW_BATTERY_V
-LOW_FRACTION = (LOW_V * 1000.0 - EMPTY_MV) / (FULL_MV - EMPTY_MV)  # 5 %
+EMPTY_MV, FULL_MV = 1e3 * BATTERY_EMPTY_V, 1e3 * BATTERY_FULL_V  # linear in the charge
+LOW_V = BATTERY_LOW_V                   # FC_CORE_LOW_BATTERY_V
+LOW_FRACTION = BATTERY_LOW_FRACTION     # 5 %
 STATUS_PERIOD_US = 200_000              # SYS_STATUS at 5 Hz, on vehicle ticks k * 200 ms
 HOVER_HEIGHT_M = 1.0
 

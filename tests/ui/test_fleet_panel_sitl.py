@@ -7,12 +7,14 @@ notification. No browser: the panel on a real viser server."""
 import numpy as np
 import pytest
 
+from gcs.facts import BATTERY_LOW_FRACTION
+
 from tests.ui.waits import until
 
 from gcs.sitl import Simulation
 
 pytestmark = pytest.mark.timeout(400)
-LOW_FRACTION = (3.06 * 1000.0 - 3000.0) / (4200.0 - 3000.0)  # FC_CORE_LOW_BATTERY_V on sitl_battery.c's line
+LOW_FRACTION = BATTERY_LOW_FRACTION  # FC_CORE_LOW_BATTERY_V on the battery's line (facts.toml [battery])
 WAIT_S = 180.0  # bounds that only decide a failure (a busy machine)
 
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gcs.facts import PIECE_MAX_DURATION, TRAJ_MAX_TOTAL_US
+
 # ---- files (missions, trajectory CSVs, QGroundControl plans)
 MAX_FILE_BYTES = 8 * 1024 * 1024
 MAX_JSON_DEPTH = 32  # a mission nests 4 deep, a QGC plan about 7
@@ -34,9 +36,9 @@ LANDING_RESERVE_S = 30.0  # kept back from the endurance for the landing (and an
 MAX_ENDURANCE_S = 4000.0  # no flight outlasts one trajectory (MAX_TRAJECTORY_S)
 
 # ---- trajectories: the firmware's own bounds (firmware/include/fc_piece.h)
-MAX_PIECE_DURATION_S = 3600.0  # FC_PIECE_MAX_DURATION
+MAX_PIECE_DURATION_S = PIECE_MAX_DURATION  # FC_PIECE_MAX_DURATION (facts.toml [trajectory])
 MIN_PIECE_DURATION_S = 1.0e-6  # fc_piece_valid: shorter than the clock resolution
-MAX_TRAJECTORY_S = 4000.0  # FC_TRAJ_MAX_TOTAL_US (microsecond sums in uint32)
+MAX_TRAJECTORY_S = TRAJ_MAX_TOTAL_US / 1e6  # FC_TRAJ_MAX_TOTAL_US (microsecond sums in uint32)
 MAX_DWELL_S = MAX_PIECE_DURATION_S  # a dwell is one HOLD piece
 MAX_CSV_PIECES = 20000
 MAX_COEFFICIENT = float(np.finfo(np.float32).max)  # the firmware stores float32

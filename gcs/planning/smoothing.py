@@ -17,7 +17,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import cont2discrete
 
-N_ORDER, A_POLE, H_STEP = 5, 7.5, 0.02
+from gcs.facts import FACTS
+
+N_ORDER = 5
+A_POLE, H_STEP = float(FACTS["acceptance"]["smooth_a"]), float(FACTS["acceptance"]["smooth_h"])  # the HOLD filter the vehicle runs
 
 
 def continuous_filter(n: int = N_ORDER, a: float = A_POLE):

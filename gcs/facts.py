@@ -55,6 +55,7 @@ DEFAULT_GAIN_SET: str = _par["default_gain_set"]
 # [params.vehicles.*], `base` resolved); gcs.model.params builds VehicleParams of these.
 VEHICLES: dict[str, dict] = _generate.vehicles(_par)
 
+UWB_RANGE_SIGMA_M: float = float(_uwb["range_sigma_m"])  # c sigma of thesis 6.4
 # Table 6.1 (m): the UWB anchors the SITL ranges to when a mission names none
 UWB_ANCHORS_TABLE_6_1: tuple[tuple[float, float, float], ...] = tuple(
     tuple(float(v) for v in row) for row in _uwb["anchors_table_6_1"])

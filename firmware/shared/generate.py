@@ -241,7 +241,8 @@ def _uwb(u: dict) -> list[str]:
     if not isinstance(rows, list) or not rows or any(not isinstance(r, list) or len(r) != 3 for r in rows):
         raise FactError("uwb.anchors_table_6_1: a list of [x, y, z]")
     body = ", ".join("{" + ", ".join(_c_double(v) for v in r) + "}" for r in rows)
-    return [f"#define FC_SHARED_UWB_ANCHOR_COUNT {len(rows)}",
+    return [f"#define FC_SHARED_UWB_RANGE_SIGMA_M {_c_float(u['range_sigma_m'])}",
+            f"#define FC_SHARED_UWB_ANCHOR_COUNT {len(rows)}",
             "/* double [FC_SHARED_UWB_ANCHOR_COUNT][3], m, world ENU */",
             f"#define FC_SHARED_UWB_ANCHORS_TABLE_6_1 {{{body}}}"]
 

@@ -40,7 +40,7 @@
     .ekf_var_max_vel = 100.0f, \
     .ekf_var_max_att = 10.0f, \
     .ekf_var_min = 1.0e-9f, \
-    .uwb_sigma = 0.08f, \
+    .uwb_sigma = FC_SHARED_UWB_RANGE_SIGMA_M, \
     .tdoa_sigma = 0.08f, \
     .mocap_sigma = 0.005f, \
     .laser_sigma = 0.003f, \

@@ -15,8 +15,9 @@ import threading
 import numpy as np
 
 from gcs.estimation import crlb
+from gcs.facts import UWB_RANGE_SIGMA_M
 
-UWB_SIGMA_M = 0.08  # firmware/src/fc_params.c .uwb_sigma (both sets): c sigma of thesis 6.4
+UWB_SIGMA_M = UWB_RANGE_SIGMA_M  # facts.toml [uwb]: the parameter sets' .uwb_sigma, c sigma of thesis 6.4
 GRID_STEP_M = 0.1
 MAP_BELOW_M = 0.02  # under the flight height, so the trajectory shows over it
 # a perceptual ramp (dark blue -> green -> yellow) over the bound divided by the best any

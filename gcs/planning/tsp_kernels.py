@@ -578,7 +578,7 @@ def _movable_segments(cls, t, fixed_hi):
 @nb.njit(cache=True)
 def _draw_stretch(a, b, kick_len):
     """A random stretch t[x..z-1] inside [a, b] cut at y = x + l1 (the three cuts of a
-    segment-local double bridge); x < 0 when the draw does not fit."""
+    segment swap); x < 0 when the draw does not fit."""
     span = b - a + 1
     wmax = min(span, kick_len)
     x = a + np.random.randint(0, span - 1)
@@ -591,8 +591,9 @@ def _draw_stretch(a, b, kick_len):
 
 
 @nb.njit(cache=True)
-def _double_bridge(t, pos, x, l1, z, queue, inq, ht):
-    """A B C D -> A C B D: t[x..z-1] rotated left by l1."""
+def _segment_swap(t, pos, x, l1, z, queue, inq, ht):
+    """A B C D -> A C B D: t[x..z-1] rotated left by l1 (three edges change: an
+    Or-3opt move, which the local search may take straight back)."""
     m = z - x
     blk = t[x:z].copy()
     for r in range(m):
@@ -681,7 +682,7 @@ def _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, in
     if x < 0:
         return False, 0.0, True
     if np.random.random() < 0.5:
-        _double_bridge(t, pos, x, l1, z, queue, inq, ht)
+        _segment_swap(t, pos, x, l1, z, queue, inq, ht)
     else:
         _reverse_kick(t, pos, x, z, lo[p], hi[p], seg_lo, seg_hi, queue, inq, ht)
     return True, 0.0, False
@@ -721,7 +722,8 @@ def _restore(t, pos, src):
 
 @nb.njit(cache=True)
 def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0):
-    """Iterated local search: kick (segment-local double bridge or reversal), repair,
+    """Iterated local search: kick (double bridge inside a priority segment, or
+    with probability 1 - p_bridge a segment swap or reversal), repair,
     accept improvements, ties and, with a small probability, slightly worse tours
     (escapes the small funnels of tiny instances); restart from the best after a
     stall of `restart_after` kicks."""

@@ -171,12 +171,13 @@ def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=
 
 def _ils_settings(n_jobs, adjacent_neighbours, kick_len, accept_worse, bridge_kicks):
     """Measured defaults (`gcs bench tsp`) for the settings left as None."""
-    # measured at N = 200 / 1000 against LKH (issue 15): 5 adjacent-class neighbours
-    # beside 10 of the own class, 0.33 % instead of 0.41 % with three classes; true
+    # measured at N = 200 / 1000 against LKH (issue 15): 8 adjacent-class neighbours
+    # beside 10 of the own class, 0.28 % instead of 0.45 % with 5 (three classes, 50
+    # instances; 10 nearest of any adjacent-or-own class before: 0.41 %); true
     # double bridges only (segment swaps are undone by Or-3opt), 0.03 % instead of
     # 0.14 % without classes and 0.08 % instead of 0.33 % with three, at equal kicks;
     # bridges limited to 50 or 100 positions were worse at N = 1000 (0.73, 0.33 %)
-    k_adj = 5 if adjacent_neighbours is None else int(adjacent_neighbours)
+    k_adj = 8 if adjacent_neighbours is None else int(adjacent_neighbours)
     kick = (1 << 30) if kick_len is None else int(kick_len)
     worse = 0.05 if accept_worse is None else float(accept_worse)
     p_bridge = 1.0 if bridge_kicks is None else float(bridge_kicks)

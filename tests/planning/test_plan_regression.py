@@ -5,7 +5,8 @@ scipy's Dijkstra on the same visibility graph.
 tests/data/plan_regression.npz holds the durations and coefficients planned by the
 code before the speed-ups (scipy.sparse.csgraph.dijkstra from every point, one
 trajectory evaluation per job, one half-space at a time) for the missions below;
-tests/data/plan_regression_200.json is the 200-job mission of `gcs bench plan` (seed
+tests/data/plan_regression_orders.json holds the job orders of those plans (the test
+plans in that order: see stored_order). tests/data/plan_regression_200.json is the 200-job mission of `gcs bench plan` (seed
 15), stored so that a change of the generator does not move it. The warehouse and
 two_tables have exactly tied routes (mirror-symmetric boxes), the case where the
 search's queue decides which route is taken. The plans are compared as planned for a
@@ -13,6 +14,8 @@ memory without limit: the rests added for the vehicle's memory (rests_within_cap
 came after, and change scatter30 and the 200-job mission by design.
 """
 
+import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +26,7 @@ from scipy.sparse.csgraph import dijkstra
 from gcs import mission
 from gcs.planning import routes as rt
 from gcs.planning.order import inflated_obstacles
+from gcs.planning import plan as plan_module
 from gcs.planning.plan import plan_mission
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -40,8 +44,28 @@ def reference():
     return np.load(DATA / "plan_regression.npz")
 
 
+@pytest.fixture
+def stored_order(monkeypatch):
+    """The job order the planner chose when the reference was stored (the TSP solver has
+    improved since, and on tied or near-tied routes chooses another order): the test is
+    of the trajectory code, the ordering has tests of its own (test_tsp.py)."""
+    orders = json.loads((DATA / "plan_regression_orders.json").read_text())
+    real = plan_module.order_mission
+
+    def order_as_stored(name):
+        def order(m, *args, **kw):
+            o = real(m, *args, **kw)
+            ids = orders[name]
+            idx = [next(i for i, j in enumerate(m.jobs) if j.id == jid) for jid in ids]
+            return dataclasses.replace(o, order=list(ids), indices=idx)
+        monkeypatch.setattr(plan_module, "order_mission", order)
+
+    return order_as_stored
+
+
 @pytest.mark.parametrize("name", list(MISSIONS))
-def test_plan_is_the_one_planned_before(name, reference):
+def test_plan_is_the_one_planned_before(name, reference, stored_order):
+    stored_order(name)
     plan = plan_mission(mission.load(MISSIONS[name]), capacity=10**6)  # no rests for the memory: as before
     d_ref, c_ref = reference[name + "|durations"], reference[name + "|coeffs"]
     traj = plan.trajectory

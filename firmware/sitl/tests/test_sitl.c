@@ -315,6 +315,18 @@ static void test_battery_hover_endurance_and_manoeuvre_drain(void) {
     CHECK_NEAR(hover.energy_j, sitl_battery_hover_w(&hover, &bp), 1e-9);
 }
 
+/* Ticks the core (1 ms each, at most max_ticks) with the true state following the
+ * setpoint and the link alive, until it reaches `mode`. */
+static void tick_until_mode(fc_core *core, fc_state *st, uint64_t *t, int mode, int max_ticks) {
+    for (int i = 0; i < max_ticks && (int)fc_core_mode(core) != mode; i++) {
+        *t += 1000u;
+        st->pos = fc_core_setpoint(core)->pos;
+        fc_core_set_true_state(core, st);
+        fc_core_heartbeat(core, *t); /* the link is alive: no link-loss failsafe */
+        fc_core_tick(core, *t);
+    }
+}
+
 /* The core's low-battery latch (fc_core.h FC_CORE_LOW_BATTERY_V): in the air it lands
  * where it is, once; arming and takeoff are refused from then on, and a voltage that
  * recovers does not un-latch it. The true state follows the setpoint (no physics). */
@@ -332,13 +344,7 @@ static void test_core_low_battery_lands_and_refuses_arming(void) {
     CHECK(fc_core_arm(&core, 0) == FC_OK);
     CHECK(fc_core_takeoff(&core, 0, 1.0f, 0.0f) == FC_OK);
     uint64_t t = 0;
-    for (int i = 0; i < 6000 && fc_core_mode(&core) != FC_MODE_HOVER; i++) {
-        t += 1000u;
-        st.pos = fc_core_setpoint(&core)->pos;
-        fc_core_set_true_state(&core, &st);
-        fc_core_heartbeat(&core, t); /* the link is alive: no link-loss failsafe */
-        fc_core_tick(&core, t);
-    }
+    tick_until_mode(&core, &st, &t, FC_MODE_HOVER, 6000);
     CHECK(fc_core_mode(&core) == FC_MODE_HOVER);
     fc_core_feed_battery(&core, t, 3.05f);
     t += 1000u;
@@ -349,13 +355,7 @@ static void test_core_low_battery_lands_and_refuses_arming(void) {
     CHECK_NEAR(sp->pos.x, 0.4, 1e-3); /* where it is */
     CHECK_NEAR(sp->pos.y, -0.2, 1e-3);
     fc_core_feed_battery(&core, t, 3.3f); /* recovers at lower load: still low */
-    for (int i = 0; i < 8000 && fc_core_mode(&core) != FC_MODE_IDLE; i++) {
-        t += 1000u;
-        st.pos = fc_core_setpoint(&core)->pos;
-        fc_core_set_true_state(&core, &st);
-        fc_core_heartbeat(&core, t); /* the link is alive: no link-loss failsafe */
-        fc_core_tick(&core, t);
-    }
+    tick_until_mode(&core, &st, &t, FC_MODE_IDLE, 8000);
     CHECK(fc_core_mode(&core) == FC_MODE_IDLE);
     CHECK(core.battery_landings == 1u);
     CHECK(fc_core_battery_low(&core));

@@ -117,8 +117,8 @@ class PlanPanel:
         fleet plans)."""
         from gcs.ui.fleet_plan_view import vehicle_color
 
-        self.fleet_outcome = outcome
         self.fleet_view.show(outcome)
+        self.fleet_outcome = outcome  # published once its view is drawn (readers see both)
         first = outcome.vehicles[0]
         self.preview.load(first.trajectory, f"fleet plan, {first.id}")
         self.trajectory, self.trajectory_name = None, "fleet plan"

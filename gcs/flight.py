@@ -140,6 +140,8 @@ def _fly_plan(sim, fleet, clock, plan: FlightPlan, ids, cut_link_at_s, cut_vehic
     vs = {vid: fleet.vehicle(vid) for vid in ids}
     if cut_link_at_s is not None and len(plan.parts) > 1:
         raise InputError(f"a link cut is flown in one upload; this flight has {len(plan.parts)} (gcs.flight_parts)")
+    for vid, v in vs.items():  # asked once, for the longest upload, before any is sent
+        check_capacity(v, max((plan.part_pieces(k, vid) for k in range(len(plan.parts))), key=len), f"vehicle {vid}")
     uploads = [_upload_part(sim, vs, plan, 0)]
     arm_and_take_off(vs, {vid: plan.height for vid in ids}, clock)
     clock.wait(0.5)
@@ -151,7 +153,7 @@ def _fly_plan(sim, fleet, clock, plan: FlightPlan, ids, cut_link_at_s, cut_vehic
             wait_until(clock, lambda: all(vs[v].mode == "hover" for v in ids), 5.0)
             uploads.append(_upload_part(sim, vs, plan, k))
         syncs.append(fleet.sync_start(ids, clock, lead_s=0.5, upload_ids={v: uploads[k][v].upload_id for v in ids}))
-        duration = plan.part_duration(k) if plan.parts[k][1] is not None else plan.trajectory.duration
+        duration = plan.part_duration(k)
         for vid in ids:
             windows[vid].append((syncs[k]["starts"][vid], syncs[k]["starts"][vid] + int(duration * 1e6)))
         to_start_s = max(0.0, (syncs[k]["t_ground_us"] - clock.now_us()) / 1e6)
@@ -175,11 +177,8 @@ def _fly_plan(sim, fleet, clock, plan: FlightPlan, ids, cut_link_at_s, cut_vehic
 
 
 def _upload_part(sim, vs: dict, plan: FlightPlan, k: int) -> dict:
-    """Upload k of the plan to every vehicle, each checked against the capacity the
-    vehicle tells first."""
+    """Upload k of the plan to every vehicle."""
     retry = 0.02 if sim.loss == 0 else 0.03
-    for vid, v in vs.items():
-        check_capacity(v, plan.part_pieces(k, vid), f"vehicle {vid}")
     return {vid: v.upload(plan.part_pieces(k, vid), retry_timeout=retry) for vid, v in vs.items()}
 
 

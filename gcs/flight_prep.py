@@ -145,7 +145,7 @@ class FlightPlan:
 
     def part_duration(self, k: int) -> float:
         a, b = self.parts[k]
-        return float(np.sum(self.trajectory.durations[a:b]))
+        return float(np.sum(self.trajectory.durations[a:b]))  # b None: the whole trajectory
 
 
 def load_trajectory(path: str, seed: int = 0):

@@ -54,9 +54,11 @@
 #include "sitl_vehicle.h"
 
 #define TICK_NS 1000000ull /* the core's 1 kHz tick (fc_params tick_us) */
-/* Wall clock: a tick this far early or late (a suspended process) restarts the schedule
- * at now instead of running the missed ticks back to back. */
-#define WALL_CLOCK_SLIP_NS 100000000ull
+/* Wall clock: a process the scheduler starved runs the ticks it missed back to back,
+ * each with its physics and sensor samples, so the core never sees time jump with no
+ * measurements (a jump of 1 s is an aiding-lost landing, fc_core.h). Only this far
+ * behind (a process suspended, not starved) is the schedule restarted at now. */
+#define WALL_CLOCK_CATCH_UP_NS 5000000000ull
 /* --free-run: input is read every this many ticks (a benchmark has little of it). */
 #define FREE_RUN_POLL_TICKS 16u
 
@@ -194,14 +196,27 @@ static int run_free(sitl *s) {
     return 0;
 }
 
-/* Wall clock: a tick at boot + k ms; input is read while waiting for the next. */
+/* Suspended beyond catching up: restart the schedule at now and say by how much the
+ * vehicle's time jumped (the core will see its aiding lost). */
+static void report_suspended(sitl *s, uint64_t behind_ns, uint64_t *next, uint64_t now) {
+    printf("CLOCK_SKIP behind_ms=%llu t_us=%llu\n", (unsigned long long)(behind_ns / 1000000ull),
+           (unsigned long long)sitl_vehicle_us(s));
+    fflush(stdout);
+    char text[50];
+    snprintf(text, sizeof(text), "clock: suspended %llu ms, skipped", (unsigned long long)(behind_ns / 1000000ull));
+    sitl_statustext(s, MAV_SEVERITY_CRITICAL, text);
+    *next = now;
+}
+
+/* Wall clock: a tick at boot + k ms; input is read while waiting for the next, and
+ * between the ticks of a catch-up. */
 static int run_wall_clock(sitl *s) {
     uint64_t next = s->boot_mono_ns;
     while (!g_stop) {
         next += TICK_NS;
         uint64_t now = sitl_mono_ns();
-        if (now + WALL_CLOCK_SLIP_NS < next) next = now; /* should not happen */
-        if (now > next + WALL_CLOCK_SLIP_NS) next = now; /* >100 ms behind (suspended): skip */
+        if (now + WALL_CLOCK_CATCH_UP_NS < next) next = now; /* should not happen */
+        if (now > next + WALL_CLOCK_CATCH_UP_NS) report_suspended(s, now - next, &next, now);
         while (now < next) {
             struct pollfd pf[2] = {{s->mav_fd, POLLIN, 0}, {s->crtp.fd, POLLIN, 0}};
             uint64_t wait_ns = next - now;

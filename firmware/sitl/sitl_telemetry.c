@@ -398,6 +398,16 @@ static void report_setpoint_faults(sitl *s) {
     sitl_statustext(s, MAV_SEVERITY_CRITICAL, text);
 }
 
+/* The core landed because every position aid went silent (fc_core.c aiding_failsafe):
+ * say so, as the low-battery landing does, so a landing nobody asked for has a reason. */
+static void report_aid_landing(sitl *s) {
+    if (s->core.aid_landings == s->aid_landings_reported) return;
+    s->aid_landings_reported = s->core.aid_landings;
+    sitl_statustext(s, MAV_SEVERITY_CRITICAL, "position aiding lost: landing");
+    printf("AIDING_LOST t_us=%llu\n", (unsigned long long)sitl_vehicle_us(s));
+    fflush(stdout);
+}
+
 /* A mode change: heartbeat, STATUSTEXT and a console line (for tests that cut the link),
  * whether it happened in a tick or on a command. */
 void sitl_report_mode(sitl *s) {
@@ -429,6 +439,7 @@ void sitl_telemetry_tick(sitl *s) {
     if (k % STATUS_PERIOD_TICKS == STATUS_PERIOD_TICKS / 2) send_rotor_estimate(s); /* between two */
     if (k % HEARTBEAT_PERIOD_TICKS == 0 && mode == s->last_mode) sitl_send_heartbeat(s);
     report_battery(s);
+    report_aid_landing(s);
     sitl_report_mode(s);
     report_setpoint_faults(s);
     sitl_flush_out(s);

@@ -68,6 +68,7 @@ typedef struct sitl {
     } last_cmd;
     sitl_battery battery;
     int battery_reported; /* the low-battery STATUSTEXT went out */
+    uint32_t aid_landings_reported; /* fc_core aid_landings already reported */
     uint32_t status_gated;    /* gated measurements at the last ESTIMATOR_STATUS */
     const char *est_options[24]; /* estimator and sensor options, applied after init */
     int n_est_options;

@@ -8,6 +8,7 @@ from __future__ import annotations
 import html
 import logging
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +33,8 @@ class MissionPanel:
         self.selected_box: str | None = None
         self.view = MissionView(server, self.select_job, self.select_box)
         self._gizmo = None
-        self._syncing = False
+        self._sync_lock = threading.Lock()
+        self._edits = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ui-mission-edit")
         self._build()
         state.subscribe(self._refresh)
         server.scene.on_click()(self._on_scene_click)
@@ -41,8 +43,9 @@ class MissionPanel:
         threading.Thread(target=self._watch_files, name="ui-mission-files", daemon=True).start()
 
     def close(self) -> None:
-        """Stops watching the missions directory."""
+        """Stops watching the missions directory and applying edits."""
         self._stop.set()
+        self._edits.shutdown(wait=False)
 
     def _watch_files(self) -> None:
         """The file list again every FILES_REFRESH_S, until close(); a failed listing
@@ -87,8 +90,9 @@ class MissionPanel:
             self.sel_height = gui.add_number("Height [m]", initial_value=1.0, min=0.0, max=10.0, step=0.05, visible=False)
             self.sel_size = gui.add_vector3("Size [m]", initial_value=(0.5, 0.5, 0.5), step=0.05, visible=False)
             self.sel_delete = gui.add_button("Delete", color="red", visible=False)
-            for field in (self.sel_priority, self.sel_dwell, self.sel_height, self.sel_size):
-                field.on_update(lambda e: self._apply_selected(e.client))
+            for field, key in ((self.sel_priority, "priority"), (self.sel_dwell, "dwell"),
+                               (self.sel_height, "height"), (self.sel_size, "size")):
+                field.on_update(self._edit_handler(key))
             self.sel_delete.on_click(lambda e: self._delete_selected(e.client))
         self.table = gui.add_html("")
 
@@ -201,30 +205,32 @@ class MissionPanel:
         return None
 
     def _sync_selection(self) -> None:
+        """The selection's fields from the mission. One at a time: two refreshes of
+        different threads must not interleave an older reading over a newer one."""
+        with self._sync_lock:
+            self._sync_selection_locked()
+
+    def _sync_selection_locked(self) -> None:
         item = self._selected_item()
         is_job, is_box = item is not None and self.selected_job is not None, item is not None and self.selected_box is not None
-        self._syncing = True
-        try:
-            for f in (self.sel_priority, self.sel_dwell, self.sel_height):
-                f.visible = is_job
-            self.sel_size.visible = is_box
-            self.sel_delete.visible = item is not None
-            if is_job:
-                self.sel_label.content = f"Job **{item['id']}**" + (f", order #{self.order[item['id']]}" if item["id"] in self.order else "")
-                self.sel_priority.value = int(item.get("priority", 1))
-                self.sel_dwell.value = float(item.get("dwell", 0.0))
-                self.sel_height.value = float(item["position"][2])
-                self._place_gizmo(item["position"])
-            elif is_box:
-                lo, hi = np.array(item["min"]), np.array(item["max"])
-                self.sel_label.content = f"Obstacle **{item['id']}**"
-                self.sel_size.value = tuple(float(v) for v in hi - lo)
-                self._place_gizmo((lo + hi) / 2)
-            else:
-                self.sel_label.content = "Nothing selected: click a job or an obstacle."
-                self._place_gizmo(None)
-        finally:
-            self._syncing = False
+        for f in (self.sel_priority, self.sel_dwell, self.sel_height):
+            f.visible = is_job
+        self.sel_size.visible = is_box
+        self.sel_delete.visible = item is not None
+        if is_job:
+            self.sel_label.content = f"Job **{item['id']}**" + (f", order #{self.order[item['id']]}" if item["id"] in self.order else "")
+            self.sel_priority.value = int(item.get("priority", 1))
+            self.sel_dwell.value = float(item.get("dwell", 0.0))
+            self.sel_height.value = float(item["position"][2])
+            self._place_gizmo(item["position"])
+        elif is_box:
+            lo, hi = np.array(item["min"]), np.array(item["max"])
+            self.sel_label.content = f"Obstacle **{item['id']}**"
+            self.sel_size.value = tuple(float(v) for v in hi - lo)
+            self._place_gizmo((lo + hi) / 2)
+        else:
+            self.sel_label.content = "Nothing selected: click a job or an obstacle."
+            self._place_gizmo(None)
 
     def _place_gizmo(self, position) -> None:
         if self._gizmo is not None:
@@ -247,20 +253,40 @@ class MissionPanel:
         if not ok:
             self._sync_selection()  # put the gizmo back
 
-    def _apply_selected(self, client) -> None:
-        if self._syncing:
-            return
+    def _edit_handler(self, key: str):
+        """The on_update of one field of the selection. It runs on viser's event loop
+        right after viser stored the typed value, and reads it there: viser runs plain
+        callbacks in a thread pool, where the refresh that another field's edit caused
+        could already have written the field back to the mission's old value (fields
+        typed quickly one after another lost edits so). The edit itself runs on one
+        worker thread, in the order typed, and changes only that one field. viser
+        also calls it for the panel's own writes (no client): those are not edits."""
+        async def on_edit(event) -> None:
+            if event.client_id is not None:
+                self._edits.submit(self._apply_selected, event.client, key, event.target.value)
+
+        return on_edit
+
+    def _apply_selected(self, client, key: str, value) -> None:
         item = self._selected_item()
         if item is None:
             return
-        if self.selected_job:
-            pos = list(item["position"])
-            pos[2] = float(self.sel_height.value)
-            ok = self._try(client, f"Job {self.selected_job} not changed", lambda: self.state.update_job(
-                self.selected_job, position=pos, priority=int(self.sel_priority.value), dwell=float(self.sel_dwell.value)))
-        else:
+        if self.selected_job and key in ("priority", "dwell", "height"):
+            if key == "height":
+                change = {"position": [*item["position"][:2], float(value)]}
+            else:
+                change = {key: int(value) if key == "priority" else float(value)}
+            if all(item.get(k) == v for k, v in change.items()):
+                return  # nothing changes: no undo step
+            ok = self._try(client, f"Job {self.selected_job} not changed",
+                           lambda: self.state.update_job(self.selected_job, **change))
+        elif self.selected_box and key == "size":
+            if np.allclose(np.asarray(item["max"]) - np.asarray(item["min"]), np.abs(np.asarray(value, float)), atol=1e-9):
+                return
             ok = self._try(client, f"Obstacle {self.selected_box} not changed",
-                           lambda: self.state.update_obstacle(self.selected_box, size=self.sel_size.value))
+                           lambda: self.state.update_obstacle(self.selected_box, size=value))
+        else:
+            return
         if not ok:
             self._sync_selection()
 

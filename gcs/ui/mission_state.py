@@ -86,7 +86,9 @@ class MissionState:
 
     # ---- edits ----
     def _edit(self, change: Callable[[dict], None]) -> None:
-        """Apply `change` to a copy, validate it, then commit and remember the old one."""
+        """Apply `change` to a copy, validate it, then commit and remember the old one.
+        The listeners run after the lock is released: a view that takes its own lock
+        in them never waits on this one while another thread holds both the other way."""
         with self._lock:
             new = copy.deepcopy(self._doc)
             change(new)
@@ -123,11 +125,14 @@ class MissionState:
 
     def add_job(self, position, priority: int = 1, dwell: float = 0.0) -> str:
         """A new job J<n>, numbered after the highest J<n> in the mission."""
-        with self._lock:
-            job_id = _next_id([j["id"] for j in self._doc["jobs"]], _JOB_ID, "J")
-            pos = [float(v) for v in position]
-            self._edit(lambda d: d["jobs"].append({"id": job_id, "position": pos, "priority": int(priority), "dwell": float(dwell)}))
-            return job_id
+        pos, made = [float(v) for v in position], []
+
+        def change(d):  # numbered inside the edit, so two adds never share a number
+            made.append(_next_id([j["id"] for j in d["jobs"]], _JOB_ID, "J"))
+            d["jobs"].append({"id": made[-1], "position": pos, "priority": int(priority), "dwell": float(dwell)})
+
+        self._edit(change)
+        return made[-1]
 
     def update_job(self, job_id: str, position=None, priority=None, dwell=None) -> None:
         def change(d):
@@ -145,12 +150,15 @@ class MissionState:
         self._edit(lambda d: d["jobs"].pop(self._job_index(d, job_id)))
 
     def add_obstacle(self, center, size) -> str:
-        with self._lock:
-            box_id = _next_id([o.get("id", "") for o in self._doc["obstacles"]], _BOX_ID, "O")
-            c, s = np.asarray(center, float), np.abs(np.asarray(size, float))
-            box = {"id": box_id, "type": "box", "min": (c - s / 2).tolist(), "max": (c + s / 2).tolist()}
-            self._edit(lambda d: d["obstacles"].append(box))
-            return box_id
+        c, s = np.asarray(center, float), np.abs(np.asarray(size, float))
+        made = []
+
+        def change(d):
+            made.append(_next_id([o.get("id", "") for o in d["obstacles"]], _BOX_ID, "O"))
+            d["obstacles"].append({"id": made[-1], "type": "box", "min": (c - s / 2).tolist(), "max": (c + s / 2).tolist()})
+
+        self._edit(change)
+        return made[-1]
 
     def free_spot_for_box(self, size, clearance: float = 0.2):
         """A centre on the floor where a new box of `size` keeps `clearance` plus the

@@ -70,3 +70,49 @@ def test_new_box_goes_where_it_blocks_nothing():
         for p in [[0, 0, 0], [0, 0, 1.0]] + [j["position"] for j in s.jobs()]:
             assert not all(o["min"][i] - 0.3 <= p[i] <= o["max"][i] + 0.3 for i in range(3))
     s.mission()  # still valid
+
+
+def test_listeners_run_outside_the_lock():
+    """A view refreshing in a listener may read the mission from another thread (and
+    wait there on a lock of its own) without deadlocking against an add in progress."""
+    import threading
+
+    s = MissionState(json.load(open("missions/demo.json")))
+    from_other_thread = []
+
+    def listener():
+        t = threading.Thread(target=lambda: from_other_thread.append(len(s.jobs())))
+        t.start()
+        t.join(timeout=30.0)
+        assert not t.is_alive(), "a listener's reader waited on the state's lock"
+
+    s.subscribe(listener)
+    s.add_job([0.5, 0.5, 1.0])
+    s.add_obstacle(s.free_spot_for_box([0.3, 0.3, 0.3]), [0.3, 0.3, 0.3])
+    assert from_other_thread == [5, 5]
+
+
+def test_the_selection_fields_each_change_only_their_own_field(tmp_path):
+    """Fields typed one after another: each edit applies the value typed into its own
+    field, even when a refresh caused by the previous edit has already written the
+    other fields back to the mission's values (viser runs callbacks in a thread pool)."""
+    import viser
+
+    from gcs.ui.mission_panel import MissionPanel
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        s = MissionState(json.load(open("missions/demo.json")))
+        panel = MissionPanel(server, s, tmp_path)
+        job = s.jobs()[0]["id"]
+        panel.select_job(job)
+        panel._apply_selected(None, "priority", 2)   # its refresh writes dwell and height back
+        assert panel.sel_dwell.value == s.jobs()[0]["dwell"]
+        panel._apply_selected(None, "dwell", 1.5)    # the typed value, not the field's now
+        panel._apply_selected(None, "height", 1.4)
+        j = s.jobs()[0]
+        assert (j["priority"], j["dwell"], j["position"][2]) == (2, 1.5, 1.4)
+        assert (panel.sel_priority.value, panel.sel_dwell.value, panel.sel_height.value) == (2, 1.5, 1.4)
+        panel.close()
+    finally:
+        server.stop()

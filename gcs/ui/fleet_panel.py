@@ -113,6 +113,25 @@ class VehicleRow:
         self.view = VehicleView(panel.server, f"vehicle-{vid}", index)
 
 
+FLOWN_MARGIN_S = 5.0  # after the planned end: a vehicle that never reported follow (a
+# START it refused, or reports a starved ground did not read) is landed then
+
+
+def _wait_until_flown(vs: dict, planned_s: float) -> None:
+    """Until every vehicle has flown its trajectory, by what the vehicles report: each
+    was seen in follow and none is in it any more (each returns to hover at its end, or
+    was landed or stopped meanwhile). A vehicle never seen following ends the wait at
+    the planned end plus FLOWN_MARGIN_S. The bound only decides when to give up."""
+    seen = set()
+    give_up = time.monotonic() + planned_s + FLOWN_MARGIN_S
+    while time.monotonic() < give_up:
+        following = {vid for vid, v in vs.items() if v.mode == "follow"}
+        seen |= following
+        if not following and (seen == set(vs) or any(v.mode not in ("hover", "follow") for v in vs.values())):
+            return
+        time.sleep(0.1)
+
+
 class FleetPanel:
     def __init__(self, server, fleet, plan_panel, homes: dict[int, np.ndarray], clock, logs_dir=None, mission_start=None):
         """homes: vehicle id -> home position (ENU); vehicle i flies the trajectory
@@ -384,15 +403,7 @@ class FleetPanel:
             notify(self.server, "Started", f"Vehicles {', '.join(map(str, ids))} start together in 0.5 s "
                    f"(clock offsets from TIMESYNC, round trips {max(sync['rtt_s'].values()) * 1e3:.1f} ms at most).",
                    color="blue", client=client, auto_close=4.0)
-            # follow, then land when the trajectory is over (unless someone landed or stopped
-            # them meanwhile: the state comes with the heartbeat, so give it time to show)
-            t_start = time.monotonic()
-            end = t_start + 0.5 + duration + 0.3
-            while time.monotonic() < end:
-                following = any(vs[v].mode == "follow" for v in ids)
-                if not following and time.monotonic() - t_start > 3.0:
-                    break
-                time.sleep(0.1)
+            _wait_until_flown(vs, 0.5 + duration)
             for vid in ids:
                 if vs[vid].mode in ("hover", "follow"):
                     vs[vid].land()

@@ -31,7 +31,7 @@ def register(sub) -> None:
     p.add_argument("--missions-dir", metavar="DIR", default=None,
                    help="folder the page saves and loads missions in (default: missions/)")
     p.add_argument("--params", default="crazyflie2", choices=sorted(PARAM_SETS))
-    p.add_argument("--vehicles", type=int, default=3, help="SITL vehicles to start, 1 m apart on a line (0: none)")
+    p.add_argument("--vehicles", type=int, default=3, help="SITL vehicles to start, 1 m apart on a line (a mission with a fleet: at its homes first; 0: none)")
     p.add_argument("--sensors", default="mocap", help="SITL sensors: perfect, uwb-toa, uwb-tdoa, mocap, flow-laser")
     p.add_argument("--logs", metavar="DIR", default="logs", help="folder for the flight logs (.tlog, one per flight)")
     p.add_argument("--crazyflie", action="append", default=[], metavar="URI",
@@ -184,6 +184,24 @@ def _anchors(args):
     return UWB_ANCHORS_TABLE_6_1
 
 
+def vehicle_homes(doc: dict, n: int) -> list[tuple]:
+    """Where the page's n SITL vehicles stand: a mission with a fleet puts vehicle i at
+    the home of its fleet entry i (so the Fleet tab can fly the fleet plan), the others
+    1 m apart on a line from the mission's start, skipping points within 0.5 m of a
+    vehicle already placed."""
+    import numpy as np
+
+    start = np.asarray(doc["start"], float)
+    homes = [tuple(float(v) for v in e["home"]) for e in (doc.get("fleet") or [])][:n]
+    i = 0
+    while len(homes) < n:  # ends: a point is skipped at most once per fleet home
+        h = tuple(float(v) for v in start + [float(i), 0.0, 0.0])
+        i += 1
+        if all(np.linalg.norm(np.subtract(h, o)) > 0.5 for o in homes):
+            homes.append(h)
+    return homes
+
+
 def _start_vehicles(args, state):
     """SITL vehicles (wall clock) with their bridges, and the fleet on a Zenoh session
     listening on loopback."""
@@ -194,8 +212,7 @@ def _start_vehicles(args, state):
 
     if args.sensors not in SENSORS:
         raise InputError(f"--sensors: {args.sensors!r} is not one of {', '.join(SENSORS)}")
-    start = np.asarray(state.doc["start"], float)
-    homes = [tuple(start + [float(i), 0.0, 0.0]) for i in range(args.vehicles)]
+    homes = vehicle_homes(state.doc, args.vehicles)
     sim = Simulation(args.vehicles, sensors=args.sensors, params=args.params, lockstep=False, homes=homes,
                      connect=getattr(args, "connect", None))
     fleet = Fleet(sim.ground_session())

@@ -113,6 +113,7 @@ class VehicleRow:
         self.view = VehicleView(panel.server, f"vehicle-{vid}", index)
 
 
+FLEET_HOME_TOLERANCE_M = 0.05  # a page vehicle flies the fleet route that starts this close to it
 FLOWN_MARGIN_S = 5.0  # after the planned end: a vehicle that never reported follow (a
 # START it refused, or reports a starved ground did not read) is landed then
 
@@ -339,9 +340,9 @@ class FleetPanel:
         from gcs.flight_prep import approach, trim_ground
 
         traj = self.plan_panel.trajectory
-        if traj is None and getattr(self.plan_panel, "fleet_outcome", None) is not None:
-            raise InputError("the plan is a fleet plan (one trajectory per fleet vehicle, from its own home): "
-                             "fly it with `gcs fly MISSION`; this tab flies one trajectory on every vehicle")
+        outcome = getattr(self.plan_panel, "fleet_outcome", None)
+        if traj is None and outcome is not None:
+            return self._fleet_route(vid, outcome)
         if traj is None:
             raise InputError("nothing to upload: press Plan first (or preview a trajectory file)")
         start = self.mission_start() if self.mission_start else None
@@ -351,6 +352,25 @@ class FleetPanel:
         flown, height = trim_ground(traj, home0)
         shifted = flown.shifted(offset)
         return approach(shifted, home0 + offset + [0, 0, height]), height
+
+    def _fleet_route(self, vid: int, outcome):
+        """A fleet plan: the route of the fleet vehicle whose home is where vehicle
+        `vid` stands (within FLEET_HOME_TOLERANCE_M), as `gcs fly` flies it: it starts
+        at the take-off point above the home (the commander takes off there), and all
+        start together at the plan's time 0, on which its separation holds (so nothing
+        is cut from its start)."""
+
+        if not outcome.accepted:
+            raise InputError(f"the fleet plan is not accepted ({outcome.summary}): change the mission and plan again")
+        home = self.homes[vid]
+        for p in outcome.vehicles:
+            if np.linalg.norm(np.asarray(p.home, float) - home) <= FLEET_HOME_TOLERANCE_M:
+                height = float(p.trajectory.evaluate([0.0], 0)[0, 0, 2] - p.home[2])
+                return p.trajectory, height
+        starts = ", ".join(f"{p.id} at ({p.home[0]:g}, {p.home[1]:g}, {p.home[2]:g})" for p in outcome.vehicles)
+        raise InputError(f"vehicle {vid} stands at ({home[0]:g}, {home[1]:g}, {home[2]:g}), where no vehicle of the "
+                         f"fleet plan starts ({starts}): serve the fleet mission (`gcs serve --mission FILE`) to "
+                         "stand the vehicles at its homes")
 
     def _upload(self, ids, client) -> None:
         from gcs.flight_prep import check_capacity, check_flyable

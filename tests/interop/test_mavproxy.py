@@ -65,20 +65,33 @@ class _Reader(threading.Thread):
             return len(self.text)
 
 
-def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
-    if MAVPROXY is None:
-        pytest.skip("MAVProxy is not installed (pip install --no-deps MAVProxy pyserial)")
-    from gcs.sitl import Simulation, sitl_binary
+def _ask(mp, out, cmd, pattern, timeout=10):
+    """Types cmd into MAVProxy and waits for pattern in what it prints after."""
+    start = out.mark()
+    mp.stdin.write((cmd + "\n").encode())
+    mp.stdin.flush()
+    return out.wait_for(pattern, timeout, start)
 
-    try:
-        sitl_binary()
-    except Exception as exc:
-        pytest.skip(str(exc))
+
+def _mavproxy_sees_the_vehicle(mp, out):
+    """MAVProxy's view of the vehicle: its heartbeat, its position, the ACK of an arm."""
+    out.wait_for(r"Detected vehicle 1:1", 30)  # MAVProxy saw the heartbeat
+    m = _ask(mp, out, "status HEARTBEAT", r"HEARTBEAT \{type : (\d+), autopilot : (\d+)")
+    assert int(m.group(1)) == 2  # MAV_TYPE_QUADROTOR
+    m = _ask(mp, out, "status ODOMETRY", r"ODOMETRY \{[^}]*?x : ([-\d.e]+), y : ([-\d.e]+), z : ([-\d.e]+)")
+    north, east, down = (float(g) for g in m.groups())
+    assert abs(north - HOME[1]) < 0.05 and abs(east - HOME[0]) < 0.05 and abs(down) < 0.05
+    _ask(mp, out, "arm throttle", r"Got COMMAND_ACK: COMPONENT_ARM_DISARM: ACCEPTED", timeout=15)
+
+
+def _session(tmp_path, gw_log):
+    """A SITL vehicle behind the gateway with MAVProxy as its peer, checked from
+    MAVProxy's side; everything stopped on return (the gateway's log is then closed)."""
     from gcs.interop.gateway import UdpGateway
+    from gcs.sitl import Simulation
 
     mp_port = transport.free_port()
     sim = Simulation(1, lockstep=False, homes=[HOME])
-    gw_log = tmp_path / "gateway.tlog"
     gw = UdpGateway([1], peer=("127.0.0.1", mp_port), listen=[sim.endpoint], log=gw_log)
     mp = None
     try:
@@ -88,21 +101,7 @@ def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
              f"--logfile={tmp_path / 'mavproxy.tlog'}"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=tmp_path,
         )
-        out = _Reader(mp)
-        out.wait_for(r"Detected vehicle 1:1", 30)  # MAVProxy saw the heartbeat
-
-        def ask(cmd, pattern, timeout=10):
-            start = out.mark()
-            mp.stdin.write((cmd + "\n").encode())
-            mp.stdin.flush()
-            return out.wait_for(pattern, timeout, start)
-
-        m = ask("status HEARTBEAT", r"HEARTBEAT \{type : (\d+), autopilot : (\d+)")
-        assert int(m.group(1)) == 2  # MAV_TYPE_QUADROTOR
-        m = ask("status ODOMETRY", r"ODOMETRY \{[^}]*?x : ([-\d.e]+), y : ([-\d.e]+), z : ([-\d.e]+)")
-        north, east, down = (float(g) for g in m.groups())
-        assert abs(north - HOME[1]) < 0.05 and abs(east - HOME[0]) < 0.05 and abs(down) < 0.05
-        ask("arm throttle", r"Got COMMAND_ACK: COMPONENT_ARM_DISARM: ACCEPTED", timeout=15)
+        _mavproxy_sees_the_vehicle(mp, _Reader(mp))
     finally:
         if mp is not None:
             try:
@@ -114,10 +113,12 @@ def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
         gw.close()
         sim.stop()
 
-    # The gateway's log: both directions. Every frame decodes with the project dialect,
-    # except requests of MAVProxy's (e.g. REQUEST_DATA_STREAM) that the reduced Python
-    # dialect (firmware/mavlink/generate.py) does not carry: those are checked, CRC and
-    # all, with pymavlink's full common dialect and must come from MAVProxy (255).
+
+def _check_gateway_log(gw_log):
+    """The gateway's log: both directions. Every frame decodes with the project dialect,
+    except requests of MAVProxy's (e.g. REQUEST_DATA_STREAM) that the reduced Python
+    dialect (firmware/mavlink/generate.py) does not carry: those are checked, CRC and
+    all, with pymavlink's full common dialect and must come from MAVProxy (255)."""
     from pymavlink.dialects.v20 import common
 
     full = common.MAVLink(None)
@@ -141,12 +142,9 @@ def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
     mavproxy_ids = {(s, c) for s, c, t in seen if t == "COMMAND_LONG"}
     assert mavproxy_ids and all(s == 255 for s, c in mavproxy_ids)  # MAVProxy's arm command went down
 
-    # and MAVProxy's own tlog is read by ours
-    st2 = tlog.Stats()
-    types = {msg.get_type() for _, msg in tlog.decode(tmp_path / "mavproxy.tlog", stats=st2) if msg is not None}
-    assert st2.records > 0 and st2.bad_crc == 0 and {"HEARTBEAT", "ODOMETRY"} <= types
 
-    # a real session's log exports to MCAP: the truth pose is the vehicle's home (ENU)
+def _check_mcap_export(gw_log, tmp_path):
+    """A real session's log exports to MCAP: the truth pose is the vehicle's home (ENU)."""
     import json
 
     from mcap.reader import make_reader
@@ -159,3 +157,25 @@ def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
         poses = [json.loads(m.data) for _, c, m in make_reader(f).iter_messages(topics=["/vehicle1/truth"])]
     p = poses[0]["pose"]["position"]
     assert abs(p["x"] - HOME[0]) < 0.05 and abs(p["y"] - HOME[1]) < 0.05 and abs(p["z"] - HOME[2]) < 0.05
+
+
+def test_mavproxy_sees_heartbeat_position_and_acks_arm(tmp_path):
+    if MAVPROXY is None:
+        pytest.skip("MAVProxy is not installed (pip install --no-deps MAVProxy pyserial)")
+    from gcs.sitl import sitl_binary
+
+    try:
+        sitl_binary()
+    except Exception as exc:
+        pytest.skip(str(exc))
+
+    gw_log = tmp_path / "gateway.tlog"
+    _session(tmp_path, gw_log)
+    _check_gateway_log(gw_log)
+
+    # and MAVProxy's own tlog is read by ours
+    st2 = tlog.Stats()
+    types = {msg.get_type() for _, msg in tlog.decode(tmp_path / "mavproxy.tlog", stats=st2) if msg is not None}
+    assert st2.records > 0 and st2.bad_crc == 0 and {"HEARTBEAT", "ODOMETRY"} <= types
+
+    _check_mcap_export(gw_log, tmp_path)

@@ -54,6 +54,14 @@ DEFAULT_GAIN_SET: str = _par["default_gain_set"]
 # {set: its vehicle table}: mass, inertia, rotors, motor, rotor control, LQR (facts.toml
 # [params.vehicles.*], `base` resolved); gcs.model.params builds VehicleParams of these.
 VEHICLES: dict[str, dict] = _generate.vehicles(_par)
+# g of the acceptance's thrust rule |a + g e_z|: the sets' gravity, which they share
+# (FC_SHARED_ACCEPT_GRAVITY by the same rule).
+ACCEPTANCE_GRAVITY: float = float(_generate.thrust_rule_gravity(VEHICLES))
+
+# Table 4.4, {name: {delta, lambda[, c1, c2]}}: RLS (4.12) and constant-trace RLS (4.13)
+# of the rotor's current model (gcs.model.rls; FC_SHARED_RLS_<NAME>).
+RLS_TABLE_4_4: dict[str, dict[str, float]] = {
+    name: {k: float(x) for k, x in v.items()} for name, v in _generate.rls_tables(FACTS["rls"]).items()}
 
 UWB_RANGE_SIGMA_M: float = float(_uwb["range_sigma_m"])  # c sigma of thesis 6.4
 # Table 6.1 (m): the UWB anchors the SITL ranges to when a mission names none

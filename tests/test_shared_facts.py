@@ -12,6 +12,8 @@ import pytest
 
 from gcs import facts
 from gcs.link import acceptance, dialect
+from gcs.model.rls import TABLE_4_4
+from gcs.model.rotor_control import MracParams, RotorPidGains, voltage_max
 from gcs.sitl import UWB_ANCHORS_TABLE_6_1
 
 REPO = Path(__file__).resolve().parents[1]
@@ -32,6 +34,7 @@ static const float limits[] = {
     FC_SHARED_LIMIT_VOLUME_MIN_X, FC_SHARED_LIMIT_VOLUME_MIN_Y, FC_SHARED_LIMIT_VOLUME_MIN_Z,
     FC_SHARED_LIMIT_VOLUME_MAX_X, FC_SHARED_LIMIT_VOLUME_MAX_Y, FC_SHARED_LIMIT_VOLUME_MAX_Z,
     FC_SHARED_ACCEPT_SCALE_MAX, FC_SHARED_ACCEPT_SMOOTH_A, FC_SHARED_ACCEPT_SMOOTH_H};
+static const float rls[2][4] = {FC_SHARED_RLS_RLS, FC_SHARED_RLS_CT_RLS};
 static void names(const char *key, const char *const *v, int n) {
     printf("\"%s\": [", key);
     for (int i = 0; i < n; i++) printf("%s\"%s\"", i ? ", " : "", v[i]);
@@ -49,6 +52,11 @@ int main(void) {
     for (unsigned i = 0; i < sizeof limits / sizeof limits[0]; i++)
         printf("%s%.9g", i ? ", " : "", (double)limits[i]);
     printf("], \"intervals\": %d, \"settle\": %u, ", FC_SHARED_ACCEPT_INTERVALS, FC_SHARED_ACCEPT_SETTLE_STEPS);
+    printf("\"gravity\": %.9g, \"rls\": [", (double)FC_SHARED_ACCEPT_GRAVITY);
+    for (int i = 0; i < 2; i++)
+        printf("%s[%.9g, %.9g, %.9g, %.9g]", i ? ", " : "", (double)rls[i][0], (double)rls[i][1], (double)rls[i][2],
+               (double)rls[i][3]);
+    printf("], ");
     names("modes", modes, FC_SHARED_MODE_COUNT);
     names("pieces", pieces, FC_SHARED_PIECE_COUNT);
     names("controllers", controllers, FC_SHARED_CONTROLLER_COUNT);
@@ -92,6 +100,12 @@ def test_the_generated_header_compiles_to_the_values_python_reads(tmp_path):
     assert (c["intervals"], c["settle"]) == (acceptance.INTERVALS, acceptance.SETTLE_STEPS)
     assert c["speed"] == lim.speed and c["volume_min_z"] == lim.volume_min[2]
     assert c["landed_shift"] == facts.CUSTOM_MODE_LANDED_SHIFT and c["param"] == facts.CAPACITY_PARAM
+    # the thrust rule's g is the parameter sets' gravity, written once ([params.vehicles.*])
+    assert c["gravity"] == pytest.approx(acceptance.GRAVITY, rel=1e-7)
+    assert {v["gravity"] for v in facts.VEHICLES.values()} == {acceptance.GRAVITY}
+    # Table 4.4 as gcs.model.rls runs it; a table without c1, c2 is (4.12), c1 = 0 in C
+    table = [(p.delta, p.lam, p.c1 or 0.0, p.c2 or 0.0) for p in (TABLE_4_4["rls"], TABLE_4_4["ct-rls"])]
+    assert np.allclose(c["rls"], table, rtol=1e-7, atol=0.0)
 
 
 def test_a_bad_facts_file_fails_naming_the_key(tmp_path):
@@ -107,6 +121,10 @@ def test_a_bad_facts_file_fails_naming_the_key(tmp_path):
     ("mass = 0.027", "mas = 0.027", "[params] vehicles.crazyflie2: keys"),
     ('base = "crazyflie2"', 'base = "cf3"', "[params] vehicles.thesis.base: 'cf3' is no set before it"),
     ('rotors = "x"', 'rotors = "h"', "[params] vehicles.crazyflie2.rotors: 'h' is not one of x, +"),
+    ("b_torque = 1.0e-9", "b_torque = 1.0e-9\ngravity = 9.8",
+     "[params] vehicles: the thrust rule of [acceptance] has one g, the sets' gravity differ"),
+    ("lambda = 0.95", "lambda = 1.5", "[rls] table_4_4.ct-rls.lambda: 1.5 is out of range"),
+    ("c2 = 1e-2", "", "[rls] table_4_4.ct-rls: the keys delta, lambda (and c1, c2) in this order"),
 ])
 def test_a_bad_vehicle_table_fails_naming_the_key(tmp_path, old, new, message):
     text = (REPO / "firmware" / "shared" / "facts.toml").read_text()
@@ -180,3 +198,37 @@ def test_the_core_flies_the_vehicle_numbers_python_reads(tmp_path, name):
     assert same("lqr_k", p.lqr["k"]) and same("lqri_k", p.lqr["ki"]) and same("lqr_q", p.lqr["q"])
     assert c["ints"] == [p.inverted_thrust_order, ["x", "+"].index(p.configuration), 2, 1000]
     assert p.rotor_control_h == 0.002
+
+
+ROTOR_PROGRAM = r"""
+#include <stdio.h>
+#include "fc_rotor_ctrl.h"
+int main(int argc, char **argv) {
+    const fc_params *p = fc_params_by_name(argc > 1 ? argv[1] : "");
+    if (!p) return 2;
+    const fc_rls_params *r = &p->rls_rotor;
+    printf("{\"u_max\": %.9g, \"rls\": [%.9g, %.9g, %.9g, %.9g]}\n", (double)fc_rotor_voltage_of_duty(p, 1.0f),
+           (double)r->delta, (double)r->lambda, (double)r->c1, (double)r->c2);
+    return 0;
+}
+"""
+ROTOR_SOURCES = ("fc_rotor_ctrl.c", "fc_pid.c", "fc_mrac.c", "fc_rls.c", "fc_power.c", "fc_vec3.c", "fc_params.c")
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.parametrize("name", facts.PARAM_SETS)
+def test_the_core_runs_table_4_4_and_the_rotor_voltage_python_reads(tmp_path, name):
+    """The core's rotor RLS is Table 4.4's constant-trace row and its U(d = 1) is the
+    rotor laws' default u_max, voltage_max(): both from facts.toml, typed nowhere else."""
+    assert _generate(tmp_path).returncode == 0
+    (tmp_path / "r.c").write_text(ROTOR_PROGRAM)
+    src = REPO / "firmware" / "src"
+    subprocess.run(["cc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-I", str(tmp_path),
+                    "-I", str(REPO / "firmware" / "include"), "-o", str(tmp_path / "r"), str(tmp_path / "r.c"),
+                    *(str(src / s) for s in ROTOR_SOURCES), "-lm"], check=True)
+    c = json.loads(subprocess.run([str(tmp_path / "r"), name], capture_output=True, text=True, check=True).stdout)
+    ct = TABLE_4_4["ct-rls"]
+    assert c["rls"] == pytest.approx([ct.delta, ct.lam, ct.c1, ct.c2], rel=1e-7)
+    assert c["u_max"] == pytest.approx(voltage_max(name), rel=1e-6)  # float32 against float64
+    assert RotorPidGains().u_max == MracParams().u_max == voltage_max("crazyflie2")
+    assert voltage_max(name) == pytest.approx(3.94, abs=0.005)  # 2.3's 3.7 V, corrected to Table A.1 at d = 1

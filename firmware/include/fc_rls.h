@@ -2,7 +2,8 @@
  * rotor's voltage-to-current pulse transfer function (thesis 4.3, (4.8)-(4.11)):
  *   H_{U->I}(z) = (b1 z + b0) / (z^2 + a1 z + a0),  I_k = phi_k^T theta + e_k,
  *   phi_k = [-I_{k-1}, -I_{k-2}, U_{k-1}, U_{k-2}],  theta = [a1, a0, b1, b0].
- * Fixed size 4, no heap. Parameters of Table 4.4 (fc_params.rls_*).
+ * Fixed size 4, no heap. Parameters of Table 4.4: firmware/shared/facts.toml [rls]
+ * (FC_SHARED_RLS_RLS, FC_SHARED_RLS_CT_RLS; the core runs the latter, fc_params.rls_rotor).
  * Thesis erratum ((4.12), (4.13)): the update is theta_k = theta_{k-1} + K_k eps_k with
  * K_k = P_{k-1} phi_k / (lambda + phi_k^T P_{k-1} phi_k) (printed: eps_k P_k theta_{k-1},
  * with which theta = 0 never moves), and the covariance update divides by

@@ -16,7 +16,7 @@
  * are FC_SHARED_VEHICLE_<SET>, generated from firmware/shared/facts.toml). */
 #define FC_PARAMS_CORE_DEFAULTS \
     .rotor_control = FC_ROTOR_OPEN_LOOP, \
-    .rls_rotor = {1.0e-1f, 0.95f, 1.0e5f, 1.0e-2f}, /* Table 4.4, constant trace */ \
+    .rls_rotor = FC_SHARED_RLS_CT_RLS, /* Table 4.4, constant trace (facts.toml [rls]) */ \
     /* SE(3) gains: the default named set (facts.toml params.default_gain_set). */ \
     .se3_kp = {FC_SHARED_DEFAULT_GAIN_KP, FC_SHARED_DEFAULT_GAIN_KP, FC_SHARED_DEFAULT_GAIN_KP}, \
     .se3_kv = {FC_SHARED_DEFAULT_GAIN_KV, FC_SHARED_DEFAULT_GAIN_KV, FC_SHARED_DEFAULT_GAIN_KV}, \

@@ -103,8 +103,8 @@ static double rls_error_after(const fc_rls_params *rp, int n, int printed_update
 }
 
 static void test_rls_and_constant_trace_converge(void) {
-    fc_rls_params rls = {1.0e-4f, 0.97f, 0.0f, 0.0f};       /* Table 4.4 */
-    fc_rls_params ct = {1.0e-1f, 0.95f, 1.0e5f, 1.0e-2f};
+    fc_rls_params rls = FC_SHARED_RLS_RLS; /* Table 4.4 (facts.toml [rls]) */
+    fc_rls_params ct = FC_SHARED_RLS_CT_RLS;
     rls.delta = 100.0f; /* small P0 converges too slowly for a short unit test */
     CHECK(rls_error_after(&rls, 2000, 0) < 1e-3);
     CHECK(rls_error_after(&ct, 2000, 0) < 1e-2);
@@ -112,7 +112,7 @@ static void test_rls_and_constant_trace_converge(void) {
     fc_rls_init(&r, &ct, 0);
     float phi[4] = {0.1f, 0.2f, 1.0f, 0.5f};
     for (int k = 0; k < 100; k++) fc_rls_update(&r, phi, 1.0f);
-    CHECK_NEAR(fc_rls_trace(&r), 1.0e5 + 4.0e-2, 1.0e5 * 1e-4); /* the trace is held */
+    CHECK_NEAR(fc_rls_trace(&r), (double)ct.c1 + 4.0 * (double)ct.c2, (double)ct.c1 * 1e-4); /* c1 + tr(c2 I) */
 }
 
 /* Thesis erratum (4.12): theta_k = theta_{k-1} + eps_k P_k theta_{k-1} never leaves 0. */

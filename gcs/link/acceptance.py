@@ -38,7 +38,7 @@ MAX_TOTAL_US = facts.TRAJ_MAX_TOTAL_US
 SCALE_MAX = float(_A["scale_max"])
 INTERVALS = int(_A["intervals"])
 SETTLE_STEPS = int(_A["settle_steps"])
-GRAVITY = float(_A["gravity"])  # of the thrust rule
+GRAVITY = facts.ACCEPTANCE_GRAVITY  # of the thrust rule: the parameter sets' gravity
 
 UNITS = {"volume": "m", "speed": "m/s", "acceleration": "m/s^2", "jerk": "m/s^3",
          "snap": "m/s^4", "yaw": "rad", "yaw_rate": "rad/s", "yaw_acceleration": "rad/s^2"}

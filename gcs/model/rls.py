@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcs.facts import RLS_TABLE_4_4
 from gcs.model.params import DCMotor, get_params
 from gcs.model.rotor_control import zoh
 
@@ -36,10 +37,10 @@ class RlsParams:
     c2: float | None = None
 
 
-TABLE_4_4 = {
-    "rls": RlsParams(delta=1e-4, lam=0.97),
-    "ct-rls": RlsParams(delta=1e-1, lam=0.95, c1=1e5, c2=1e-2),
-}
+# "rls" (4.12) and "ct-rls" (4.13), from firmware/shared/facts.toml [rls] (the core's
+# fc_params.rls_rotor is "ct-rls" of the same table).
+TABLE_4_4 = {name: RlsParams(delta=t["delta"], lam=t["lambda"], c1=t.get("c1"), c2=t.get("c2"))
+             for name, t in RLS_TABLE_4_4.items()}
 
 
 class Rls:

@@ -10,8 +10,8 @@ Units: the controllers map rotor speeds (rad/s) to the motor voltage U (V), the 
 
 Thesis erratum (Table 4.1): u_min = 500, u_max = 4500 cannot be volts (the battery gives
 3.7 V; K = 0.0015 V s/rad turns the 2500 rad/s step into 3.75 V). We saturate at what
-the actuator gives: U in [0, U(d = 1)] (3.94 V at a full battery, the voltage whose
-corrected steady state is Table A.1's speed at full duty).
+the actuator gives: U in [0, U(d = 1)] (voltage_max(), 3.94 V at a full battery: the voltage
+whose corrected steady state is Table A.1's speed at full duty).
 
 Thesis erratum (Table 4.2, (4.4)): alpha = 1780 "such that Gm(0) matches n/d2", the
 plant's static gain (ours 668 rad/s/V: n/d2 = Kt / (b R + Kt Ke)). With the MIT-rule
@@ -38,15 +38,21 @@ from gcs.model.params import DCMotor, get_params
 _DEFAULT = get_params("crazyflie2")
 
 
+def voltage_max(params="crazyflie2") -> float:
+    """U(d = 1): the largest voltage the corrected PWM gives at a full battery (from the
+    set's motor U_max, pwm and k; the core's fc_rotor_voltage_of_duty(p, 1))."""
+    return float(voltage_of_duty(1.0, params))
+
+
 @dataclass(frozen=True, kw_only=True)
 class _RotorLaw:
     """What both rotor-speed laws share: the sample period (the parameter set's rotor
     control period, h = 0.002 s of Tables 4.1-4.2) and the actuator's voltage bounds
-    (U in [0, U(d = 1)], voltage_max(), 3.94 V at a full battery)."""
+    (U in [0, U(d = 1)], voltage_max() of the default set)."""
 
     h: float = _DEFAULT.rotor_control_h
     u_min: float = 0.0
-    u_max: float = 3.94
+    u_max: float = voltage_max(_DEFAULT)
 
 
 @dataclass(frozen=True)
@@ -74,11 +80,6 @@ class MracParams(_RotorLaw):
     xi_m: float = _DEFAULT.rotor_mrac["xi_m"]
     alpha: float = _DEFAULT.rotor_mrac["alpha"]
     printed_alpha: float = 1780.0
-
-
-def voltage_max(params="crazyflie2") -> float:
-    """U(d = 1): the largest voltage the corrected PWM gives at a full battery."""
-    return float(voltage_of_duty(1.0, params))
 
 
 class RotorPid:

@@ -65,12 +65,41 @@ def load(group: str):
     try:
         aot = importlib.import_module(f"gcs.{module_name(group)}")
         if aot.source_hash() == source_hash(group):
+            keep_freed_memory()
             return aot
         print(f"gcs: {module_name(group)} is stale (kernel sources changed): using numba JIT; "
               "rebuild with `python -m gcs.aot`", file=sys.stderr)
     except ImportError:
         pass
     return jit(group)
+
+
+M_TOP_PAD = -2  # glibc mallopt parameter (malloc.h)
+TOP_PAD_BYTES = 64 << 20
+
+
+def keep_freed_memory() -> None:
+    """Lets glibc keep 64 MB of freed heap instead of returning it to the OS at every
+    free. A kernel call allocates its outputs (2 MB for 10 000 flatness samples); with
+    the default pad the heap was trimmed after each call and the next page-faulted it
+    all back: `gcs bench flatness` took 2.5 ms in an AOT process against 1.4 ms under
+    JIT (where numba's own allocations happen to hold the heap up). Untouched padding
+    costs address space, not memory. Nothing to do off glibc."""
+    import ctypes
+    import ctypes.util
+
+    global _PADDED
+    if _PADDED:
+        return
+    _PADDED = True
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.mallopt(M_TOP_PAD, TOP_PAD_BYTES)
+    except (OSError, AttributeError):
+        pass
+
+
+_PADDED = False
 
 
 def jit(group: str):

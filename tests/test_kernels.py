@@ -52,3 +52,34 @@ def test_stale_extension_is_not_used(monkeypatch, capsys):
     assert "stale" in capsys.readouterr().err
     monkeypatch.setenv("GCS_NO_AOT", "1")
     assert kernels.load("flatness").flat_kernel is kernels.jit("flatness").flat_kernel
+
+
+FAULTS_PROBE = """
+import resource, sys
+import numpy as np
+from gcs.examples import figure_eight
+from gcs.flatness import _kernels, flat_states
+traj = figure_eight(); t = np.linspace(0.0, traj.duration, 10000); d = traj.evaluate(t)
+pos, yaw = d[:, :, :3], d[:3, :, 3]
+for _ in range(5):
+    flat_states(pos, yaw)
+f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(20):
+    flat_states(pos, yaw)
+aot = not hasattr(_kernels().flat_kernel, "py_func")
+print(aot, (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0) / 20)
+"""
+
+
+def test_kernel_outputs_do_not_page_fault_at_every_call():
+    """In a process that loads the ahead-of-time kernels (as `gcs plan` does), freed
+    kernel outputs stay in the heap for the next call (kernels.keep_freed_memory): a
+    call of flatness on 10 000 samples page-faulted about 1 100 times before."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", FAULTS_PROBE], capture_output=True, text=True, timeout=300, check=True)
+    aot, faults = out.stdout.split()
+    if aot != "True":
+        pytest.skip("the AOT flatness extension is not built (make setup builds it)")
+    assert float(faults) < 50, faults

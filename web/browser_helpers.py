@@ -19,6 +19,18 @@ def screenshot(page, name: str) -> Path:
     return path
 
 
+ACTION_TIMEOUT_MS = 120_000  # bounds that only decide a failure
+
+
+def new_context(browser, viewport):
+    """A browser context whose clicks and fills wait up to ACTION_TIMEOUT_MS for the
+    page (Playwright's default is 30 s: software WebGL on a busy machine once took
+    longer than that to take a click on a tab)."""
+    ctx = browser.new_context(viewport=viewport)
+    ctx.set_default_timeout(ACTION_TIMEOUT_MS)
+    return ctx
+
+
 def gui_field(page, label: str):
     """The input of a viser GUI field by its exact label text: the input in the same
     row as the label (viser's <label for=...> does not point at the input)."""

@@ -16,6 +16,8 @@ import pytest
 from gcs.headless_chromium import CHROMIUM, VIEWPORT, launch
 from gcs.link.transport import free_port
 
+from browser_helpers import new_context
+
 @pytest.fixture(scope="session")
 def browser():
     if not os.path.exists(CHROMIUM):
@@ -66,7 +68,7 @@ def serve():
 
 @pytest.fixture
 def page(browser):
-    ctx = browser.new_context(viewport=VIEWPORT)
+    ctx = new_context(browser, VIEWPORT)
     pg = ctx.new_page()
     yield pg
     ctx.close()

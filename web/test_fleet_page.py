@@ -10,7 +10,7 @@ import shutil
 
 import pytest
 
-from browser_helpers import gui_field, screenshot
+from browser_helpers import gui_field, new_context, screenshot
 
 from gcs.sitl import REPO
 from gcs.ui.fleet_plan_view import vehicle_color
@@ -69,7 +69,7 @@ def test_fleet_plan_routes_conflicts_and_the_slider_moving_every_ghost(serve, br
     shutil.copy(REPO / "missions" / "fleet3.json", missions / "fleet3.json")
     url = serve("--mission", str(missions / "fleet3.json"), "--missions-dir", str(missions),
                 "--logs", str(tmp_path / "logs"), "--vehicles", "0")
-    ctx = browser.new_context(viewport=SMALL)
+    ctx = new_context(browser, SMALL)
     page = ctx.new_page()
     page.add_init_script(RECORDER)
     try:

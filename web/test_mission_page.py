@@ -8,7 +8,7 @@ import shutil
 
 import pytest
 
-from browser_helpers import gui_field, screenshot, upload_start_until_landed
+from browser_helpers import gui_field, new_context, screenshot, upload_start_until_landed
 
 from gcs.headless_chromium import VIEWPORT
 
@@ -181,7 +181,7 @@ def test_two_tabs_see_the_same_mission(serve, browser, tmp_path):
     """Every tab edits the one mission on the server: a job added in one appears in
     the other, and so does an undo."""
     _, url = _serve_demo(serve, tmp_path, "--vehicles", "0")
-    ctx = browser.new_context(viewport=VIEWPORT)
+    ctx = new_context(browser, VIEWPORT)
     first, second = ctx.new_page(), ctx.new_page()
     for p in (first, second):
         p.goto(url)

@@ -95,7 +95,6 @@ class PlanPanel:
         if fleet:
             self._show_fleet(outcome, wall, client)
             return
-        self.outcome = outcome
         self.trajectory, self.trajectory_name = outcome.trajectory, "plan"
         self._draw_route(outcome.route)
         self.preview.load(outcome.trajectory, "plan")
@@ -110,6 +109,7 @@ class PlanPanel:
         self._finish()
         if self.on_planned is not None:
             self.on_planned(outcome.order)
+        self.outcome = outcome  # published last, as a fleet plan's
 
     def _show_fleet(self, outcome, wall: float, client) -> None:
         """A fleet plan: routes, jobs by vehicle, conflicts, ghosts; nothing for the Fleet
@@ -118,7 +118,6 @@ class PlanPanel:
         from gcs.ui.fleet_plan_view import vehicle_color
 
         self.fleet_view.show(outcome)
-        self.fleet_outcome = outcome  # published once its view is drawn (readers see both)
         first = outcome.vehicles[0]
         self.preview.load(first.trajectory, f"fleet plan, {first.id}")
         self.trajectory, self.trajectory_name = None, "fleet plan"
@@ -132,6 +131,7 @@ class PlanPanel:
         labels = {j: f"{j} {v.id} #{n + 1}" for v in outcome.vehicles for n, j in enumerate(v.jobs)}
         if self.on_planned is not None:
             self.on_planned(outcome.order, colors, labels)
+        self.fleet_outcome = outcome  # published last: a reader that sees it sees the view, the preview and the jobs coloured
 
     def _finish(self) -> None:
         self._busy = False

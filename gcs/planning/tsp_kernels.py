@@ -17,6 +17,8 @@ import numpy as np
 
 GAIN_EPS = 1e-10  # a move must gain more than this (rounding noise would cycle)
 OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
+USE_BOUNDARY = True
+P_BOUNDARY_KICK = 0.2
 USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instead of 0.36 % (N = 200)
 
 
@@ -296,6 +298,16 @@ def _push(queue, inq, head_tail, v):
         head_tail[1] += 1
 
 
+@nb.njit(cache=True, inline="always")
+def _touch(ht, lo, hi):
+    """Widen the touched range ht[2]..ht[3] of tour positions (the ILS undoes a
+    rejected kick over that range only, not over the whole tour)."""
+    if lo < ht[2]:
+        ht[2] = lo
+    if hi > ht[3]:
+        ht[3] = hi
+
+
 @nb.njit(cache=True)
 def _gap_ok(t, cls, q, k, closed_gap_cls):
     """May a node of class k sit between positions q and q+1 (keeps classes sorted)?"""
@@ -411,6 +423,7 @@ def _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
             gain = g2 + c[c2, nk] - c[pc1, nk]
             if gain > GAIN_EPS:
                 _rotate_left(t, pos, i + 1, kk, j1 - i - 1)
+                _touch(ht, i + 1, kk)
                 for node in (a, sa, pc1, c1, c2, nk):
                     _push(queue, inq, ht, node)
                 return gain
@@ -446,6 +459,7 @@ def _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
             if gain > GAIN_EPS:
                 u, v, w, x = t[p1], t[(p2 + 1) % n], t[p1 + 1], t[p2]
                 _reverse(t, pos, p1 + 1, p2)
+                _touch(ht, p1 + 1, p2)
                 _push(queue, inq, ht, u)
                 _push(queue, inq, ht, v)
                 _push(queue, inq, ht, w)
@@ -492,6 +506,7 @@ def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                         gain = remove_gain - add
                         if gain > GAIN_EPS:
                             _move_segment(t, pos, s, e, gq, opt == 1)
+                            _touch(ht, min(s, gq + 1), max(e, gq))
                             _push(queue, inq, ht, pv)
                             _push(queue, inq, ht, nx)
                             _push(queue, inq, ht, u)
@@ -502,8 +517,86 @@ def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     return 0.0
 
 
+@nb.njit(cache=True, inline="always")
+def _boundary_cuts(a, w, pos, cls, seg_end, fixed_hi):
+    """For a node a and a node w of an adjacent class, u the one of class k and v the
+    one of class k + 1: positions i = pos[u], b (the end of class k) and j = pos[v]
+    of a boundary move (`_try_boundary`); i < 0 when there is none (w of the own
+    class, a fixed position, nothing to change). u may be the start (i = b = 0)."""
+    if cls[w] == cls[a] + 1:
+        u, v = a, w
+    elif cls[w] == cls[a] - 1:
+        u, v = w, a
+    else:
+        return -1, 0, 0
+    i, j = pos[u], pos[v]
+    b = seg_end[i]
+    if (i < 1 and u != 0) or j > fixed_hi or j <= b or (i == b and j == b + 1):
+        return -1, 0, 0
+    return i, b, j
+
+
+@nb.njit(cache=True, inline="always")
+def _boundary_gain(t, c, i, b, j):
+    n = t.shape[0]
+    pu, u, tb, tb1, v, sv = t[i - 1], t[i], t[b], t[b + 1], t[j], t[(j + 1) % n]
+    return c[pu, u] + c[tb, tb1] + c[v, sv] - c[pu, tb] - c[u, v] - c[tb1, sv]
+
+
 @nb.njit(cache=True)
-def _local_search(t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
+def _boundary_apply(t, pos, i, b, j, queue, inq, ht):
+    n = t.shape[0]
+    _reverse(t, pos, i, b)
+    _reverse(t, pos, b + 1, j)
+    _touch(ht, max(i, 1), j)
+    _push_all(queue, inq, ht, t, (i - 1 + n, i, b, b + 1, j, j + 1))
+
+
+@nb.njit(cache=True, inline="always")
+def _try_boundary(a, t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi):
+    """Move a class boundary: for a node u of class k and v of class k + 1 (a and a
+    neighbour of the adjacent class, either way round), reverse the end t[i..b] of
+    u's priority segment and the start t[b+1..j] of v's, so that the segment of k
+    ends at u and that of k + 1 starts at v: edges (t[i-1], t[b]), (u, v),
+    (t[b+1], t[j+1]) replace (t[i-1], u), (t[b], t[b+1]), (v, t[j+1]). Two 2-opt
+    moves, one per segment, of which the first alone may lose (the sequential 3-opt
+    step a 2-opt search misses; issue 15). Returns the gain."""
+    for q in range(nbr.shape[1]):
+        w = nbr[a, q]
+        if w < 0:
+            break
+        i, b, j = _boundary_cuts(a, w, pos, cls, seg_end, fixed_hi)
+        if i < fixed_lo:
+            continue
+        gain = _boundary_gain(t, c, i, b, j)
+        if gain > GAIN_EPS:
+            _boundary_apply(t, pos, i, b, j, queue, inq, ht)
+            return gain
+    return 0.0
+
+
+@nb.njit(cache=True)
+def _boundary_kick(t, pos, c, cls, nbr, seg_end, cand, fixed_hi, queue, inq, ht):
+    """A random class boundary moved to a random pair of near nodes of adjacent
+    classes (the move of `_try_boundary` made whatever it costs): the ends of the
+    class paths are a global choice that kicks inside one segment rarely change.
+    Returns (kicked, cost change)."""
+    for _ in range(8):
+        a = t[cand[np.random.randint(0, cand.size)]]
+        w = nbr[a, np.random.randint(0, nbr.shape[1])]
+        if w < 0:
+            continue
+        i, b, j = _boundary_cuts(a, w, pos, cls, seg_end, fixed_hi)
+        if i < 0:
+            continue
+        delta = -_boundary_gain(t, c, i, b, j)
+        _boundary_apply(t, pos, i, b, j, queue, inq, ht)
+        return True, delta
+    return False, 0.0
+
+
+@nb.njit(cache=True)
+def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi):
     """2-opt, Or-opt and Or-3opt inside priority segments, neighbour lists, don't-look
     bits (the queue holds the nodes whose edges changed). Moves never touch positions
     < fixed_lo or > fixed_hi. Returns the total gain."""
@@ -519,6 +612,8 @@ def _local_search(t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                 g = _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and USE_OR3OPT:
                 g = _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
+            if g == 0.0 and USE_BOUNDARY:
+                g = _try_boundary(a, t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0:
                 break
             total += g
@@ -658,6 +753,7 @@ def _double_bridge4(t, pos, x, y, w, z, queue, inq, ht):
         q += 1
     for r in range(x, z):
         pos[t[r]] = r
+    _touch(ht, x, z - 1)
     m = z - x
     _push_all(queue, inq, ht, t, (x - 1, x, z - 1, z, x + z - w - 1, x + z - w, x + m - (y - x) - 1, x + m - (y - x)))
 
@@ -681,6 +777,7 @@ def _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, in
     x, l1, z = _draw_stretch(lo[p], hi[p], 1 << 30)
     if x < 0:
         return False, 0.0, True
+    _touch(ht, 1, t.shape[0] - 1)  # a reversal may turn whole segments: undo all
     if np.random.random() < 0.5:
         _segment_swap(t, pos, x, l1, z, queue, inq, ht)
     else:
@@ -695,21 +792,25 @@ def _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht):
 
 
 @nb.njit(cache=True)
-def _repair(t, pos, c, cls, nbr, queue, inq, ht, fixed_hi, seg_lo, seg_hi):
+def _repair(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_hi, seg_lo, seg_hi):
     """Local search after a kick, alternating with the exact segment orientation DP
     until neither improves. Returns the total gain."""
     n_seg = seg_lo.shape[0]
     gain = 0.0
     if n_seg > 1:  # let the other segments turn to fit the kick before repairing it
-        gain += _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
+        g = _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
+        if g > 0.0:
+            _touch(ht, seg_lo[0], seg_hi[n_seg - 1])
+        gain += g
         _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht)
-    gain += _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+    gain += _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, 1, fixed_hi)
     while n_seg > 1:
         g = _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg)
         if g == 0.0:
             break
+        _touch(ht, seg_lo[0], seg_hi[n_seg - 1])
         _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht)
-        gain += g + _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+        gain += g + _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, 1, fixed_hi)
     return gain
 
 
@@ -717,6 +818,13 @@ def _repair(t, pos, c, cls, nbr, queue, inq, ht, fixed_hi, seg_lo, seg_hi):
 def _restore(t, pos, src):
     t[:] = src
     for r in range(t.shape[0]):
+        pos[t[r]] = r
+
+
+@nb.njit(cache=True)
+def _restore_range(t, pos, src, lo, hi):
+    for r in range(lo, hi + 1):
+        t[r] = src[r]
         pos[t[r]] = r
 
 
@@ -731,38 +839,45 @@ def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_w
     n = c.shape[0]
     nbr = _neighbours(c, cls, k_nbr, k_adj)
     t = _nearest_neighbour_start(c, cls)
+    seg_end = _seg_bounds(cls, t)[1]  # fixed: every move keeps the class order
     pos = np.empty(n, np.int64)
     pos[t] = np.arange(n)
     queue = np.empty(n, np.int64)
     inq = np.zeros(n, np.bool_)
-    ht = np.zeros(2, np.int64)
+    ht = np.zeros(4, np.int64)  # queue head, tail; touched positions lo, hi
     for p in range(n):
         _push(queue, inq, ht, t[p])
-    _local_search(t, pos, c, cls, nbr, queue, inq, ht, 1, fixed_hi)
+    _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, 1, fixed_hi)
     cur = tour_cost(t, c)
     best_t, best = t.copy(), cur
     lo, hi, cand, seg_lo, seg_hi = _movable_segments(cls, t, fixed_hi)
     if cand.size == 0:
         return best_t, best
-    saved = t.copy()
+    saved = t.copy()  # the accepted tour; t differs from it only over ht[2]..ht[3]
     stall = 0
     for _ in range(iters):
-        saved[:] = t
-        kicked, delta, known = _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, inq, ht)
+        ht[2], ht[3] = n, -1
+        if seg_lo.shape[0] > 1 and np.random.random() < P_BOUNDARY_KICK:
+            kicked, delta = _boundary_kick(t, pos, c, cls, nbr, hi, cand, fixed_hi, queue, inq, ht)
+            known = True
+        else:
+            kicked, delta, known = _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, inq, ht)
         if not kicked:
             continue
-        gain = _repair(t, pos, c, cls, nbr, queue, inq, ht, fixed_hi, seg_lo, seg_hi)
+        gain = _repair(t, pos, c, cls, nbr, hi, queue, inq, ht, fixed_hi, seg_lo, seg_hi)
         new = cur + delta - gain if known else tour_cost(t, c)  # O(1) after a double bridge
         if new <= cur + 1e-9 or np.random.random() < accept_worse and new < best * (1.0 + worse_tol):
             cur = new
+            saved[ht[2] : ht[3] + 1] = t[ht[2] : ht[3] + 1]
             if new < best - 1e-9:
                 best = cur = tour_cost(t, c)  # exact again: no drift of the running sums
                 best_t[:] = t
                 stall = 0
         else:
-            _restore(t, pos, saved)
+            _restore_range(t, pos, saved, ht[2], ht[3])
         stall += 1
         if stall > restart_after:
             _restore(t, pos, best_t)
+            saved[:] = best_t
             cur, stall = best, 0
     return best_t, best

@@ -167,7 +167,7 @@ def test_double_bridge_is_a_four_change_and_its_cost_change_is_exact():
     t = np.arange(30, dtype=np.int64)
     pos = t.copy()
     lo, hi, cand, slo, shi = tk._movable_segments(cls, t, 29)
-    queue, inq, ht = np.empty(30, np.int64), np.zeros(30, np.bool_), np.zeros(2, np.int64)
+    queue, inq, ht = np.empty(30, np.int64), np.zeros(30, np.bool_), np.zeros(4, np.int64)
     four = 0
     for seed in range(20):
         np.random.seed(seed)  # numba kernels draw from numpy's legacy generator
@@ -198,3 +198,34 @@ def test_neighbour_lists_hold_own_and_adjacent_classes():
         assert sum(cls[b] == cls[a] for b in row) == 6  # every class has > 6 members here
         assert all(abs(cls[b] - cls[a]) <= 1 or {cls[a], cls[b]} == {0, 3} for b in row)
         assert all(cc[a, x] <= cc[a, y] for x, y in zip(row, row[1:]))  # sorted: the moves stop early
+
+
+def test_boundary_move_gain_is_exact_and_keeps_class_order():
+    # the boundary move turns the end of class k's segment and the start of k + 1's
+    # so that the boundary edge becomes (u, v): its gain must be the cost change,
+    # the class order kept, and the kick version must reach every boundary
+    rng = np.random.default_rng(12)
+    c = tsp.euclidean_cost(rng.uniform(0, 100, (40, 2)))
+    cc, cls = tsp._internal(c, list(rng.integers(1, 4, 39)), True)
+    t = tsp._initial_sorted(cls)
+    pos = np.empty_like(t)
+    pos[t] = np.arange(40)
+    seg_end = tk._seg_bounds(cls, t)[1]
+    queue, inq, ht = np.empty(40, np.int64), np.zeros(40, np.bool_), np.array([0, 0, 40, -1], np.int64)
+    moved = set()
+    for u in range(40):
+        for v in range(40):
+            i, b, j = tk._boundary_cuts(u, v, pos, cls, seg_end, 39)
+            if i < 0:  # not of adjacent classes, or (u, v) is the boundary edge already
+                assert abs(cls[u] - cls[v]) != 1 or abs(int(pos[u]) - int(pos[v])) == 1
+                continue
+            before = tsp.tour_cost(t, cc)
+            gain = tk._boundary_gain(t, cc, i, b, j)
+            tk._boundary_apply(t, pos, i, b, j, queue, inq, ht)
+            assert before - tsp.tour_cost(t, cc) == pytest.approx(gain, abs=1e-9)
+            assert np.array_equal(cls[t], np.sort(cls[t])) and np.array_equal(pos[t], np.arange(40))
+            lo_cls, hi_cls = sorted((u, v), key=lambda x: cls[x])
+            assert pos[hi_cls] == pos[lo_cls] + 1 and cls[hi_cls] == cls[lo_cls] + 1  # the new boundary edge
+            moved.add(int(cls[lo_cls]))
+    assert moved == {0, 1, 2}  # start -> class 1, 1 -> 2, 2 -> 3
+    assert ht[2] >= 1 and ht[3] <= 39  # the touched range never covers the fixed start

@@ -18,7 +18,8 @@ import numpy as np
 GAIN_EPS = 1e-10  # a move must gain more than this (rounding noise would cycle)
 OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
 USE_BOUNDARY = True
-P_BOUNDARY_KICK = 0.2
+P_BOUNDARY_KICK = 0.5
+P_SECOND_BOUNDARY = 0.3
 USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instead of 0.36 % (N = 200)
 
 
@@ -859,6 +860,8 @@ def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_w
         ht[2], ht[3] = n, -1
         if seg_lo.shape[0] > 1 and np.random.random() < P_BOUNDARY_KICK:
             kicked, delta = _boundary_kick(t, pos, c, cls, nbr, hi, cand, fixed_hi, queue, inq, ht)
+            if kicked and np.random.random() < P_SECOND_BOUNDARY:
+                delta += _boundary_kick(t, pos, c, cls, nbr, hi, cand, fixed_hi, queue, inq, ht)[1]
             known = True
         else:
             kicked, delta, known = _kick(t, pos, c, lo, hi, cand, seg_lo, seg_hi, kick_len, p_bridge, queue, inq, ht)

@@ -178,9 +178,10 @@ def run(args) -> dict:
                  "uniform in [1,100]^2, closed tours, no priorities (thesis Table 3.1); times are single-threaded solve "
                  "times after warm-up; fast_tsp runs for the ILS's time on each instance",
         "load_average_1min": round(os.getloadavg()[0], 2),
-        "ils_iterations": "max(200, min(25 N, 10 N + 400)) kicks (double bridge inside a priority segment, then exact "
-                          "segment orientation by DP and 2-opt/Or-opt/Or-3opt, 10 neighbours of the own class and 5 of "
-                          "adjacent classes, don't-look bits)",
+        "ils_iterations": "max(200, min(25 N, 10 N + 400)) kicks (double bridge inside a priority segment or, with "
+                          "classes, half of them a forced class-boundary move; then exact segment orientation by DP and "
+                          "2-opt/Or-opt/Or-3opt/boundary moves, 10 neighbours of the own class and 8 of adjacent "
+                          "classes, don't-look bits)",
         "thesis_ga": "population 2N+60 rounded up to a multiple of 4, eps_h 0.9, eps_d 0.01, window >= 50 generations "
                      "(repaired (3.35); the printed rule stops at generation 0)",
         "rows": rows,

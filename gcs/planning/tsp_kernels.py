@@ -18,6 +18,9 @@ import numpy as np
 GAIN_EPS = 1e-10  # a move must gain more than this (rounding noise would cycle)
 OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
 USE_BOUNDARY = True
+# kicks with classes that are forced boundary moves, and of these the share that moves a
+# second boundary (three classes, N = 200, 50 instances, against LKH: 0.2 -> 0.07-0.09 %,
+# 0.35 -> 0.06 %, 0.5 -> 0.05 %, 0.5 with 30 % second -> 0.03 %; gcs bench tsp, issue 15)
 P_BOUNDARY_KICK = 0.5
 P_SECOND_BOUNDARY = 0.3
 USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instead of 0.36 % (N = 200)
@@ -831,8 +834,9 @@ def _restore_range(t, pos, src, lo, hi):
 
 @nb.njit(cache=True)
 def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0):
-    """Iterated local search: kick (double bridge inside a priority segment, or
-    with probability 1 - p_bridge a segment swap or reversal), repair,
+    """Iterated local search: kick (with classes, with probability P_BOUNDARY_KICK
+    one or two forced class-boundary moves; else a double bridge inside a priority
+    segment, or with probability 1 - p_bridge a segment swap or reversal), repair,
     accept improvements, ties and, with a small probability, slightly worse tours
     (escapes the small funnels of tiny instances); restart from the best after a
     stall of `restart_after` kicks."""

@@ -72,7 +72,7 @@ def test_ils_priorities_and_open_routes_near_exact(closed):
         hits += r.cost <= exact * (1 + 1e-9)
         d = tsp.solve(c, prio, closed)  # default: exact here
         assert d.cost == pytest.approx(exact, rel=1e-12) and d.solver == "auto(held-karp)"
-    assert hits >= 27
+    assert hits >= 29  # 30 of 30 measured with the boundary moves (27 of 30 open routes before)
 
 
 def test_segment_orientation_dp_flips_segments():

@@ -147,16 +147,24 @@ def default_iterations(n_jobs: int) -> int:
     return int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
 
 
+# share of the kicks that are forced class-boundary moves when there are classes, 30 % of
+# them moving a second boundary (tsp_kernels.P_SECOND_BOUNDARY); three classes, N = 200, 50
+# instances, mean gap to LKH: 0.2 -> 0.07-0.09 %, 0.35 -> 0.06 %, 0.5 -> 0.05 %, 0.5 with
+# the second boundary -> 0.03 % (issue 15, measured interleaved on a loaded machine)
+BOUNDARY_KICKS = 0.5
 RESTART_AFTER = 1000  # kicks without a new best before the ILS goes back to it (measured: gcs bench tsp)
 
 
 def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=10,
-        adjacent_neighbours=None, kick_len=None, accept_worse=None, bridge_kicks=None) -> TourResult:
+        adjacent_neighbours=None, kick_len=None, accept_worse=None, bridge_kicks=None,
+        boundary_kicks=None) -> TourResult:
     """Iterated local search (default solver), class order respected. `neighbours`
     nearest of the same class and `adjacent_neighbours` of the adjacent classes per
     node; kicks span at most `kick_len` positions, a share `bridge_kicks` of them
-    double bridges (the rest segment swaps and reversals); `accept_worse` is the
-    chance of keeping a tour up to 2 % worse than the best (defaults: `_ils_settings`)."""
+    double bridges (the rest segment swaps and reversals), with classes a share
+    `boundary_kicks` of all kicks forced class-boundary moves; `accept_worse` is the
+    chance of keeping a tour up to 2 % worse than the best (defaults: `_ils_settings`,
+    `BOUNDARY_KICKS`)."""
     c, cls = _internal(cost, priorities, closed)
     n = c.shape[0]
     n_jobs = np.asarray(cost).shape[0] - 1
@@ -167,7 +175,9 @@ def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=
         t = _initial_sorted(cls)
     else:
         fixed_hi = n - 1 if closed else n - 2
-        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER, p_bridge)
+        p_bd = BOUNDARY_KICKS if boundary_kicks is None else float(boundary_kicks)
+        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER,
+                      p_bridge, p_bd)
     ms = (time.perf_counter() - t0) * 1e3
     return _result(t, c, cls, closed, "ils", ms)
 

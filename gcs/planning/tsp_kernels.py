@@ -18,11 +18,8 @@ import numpy as np
 GAIN_EPS = 1e-10  # a move must gain more than this (rounding noise would cycle)
 OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
 USE_BOUNDARY = True
-# kicks with classes that are forced boundary moves, and of these the share that moves a
-# second boundary (three classes, N = 200, 50 instances, against LKH: 0.2 -> 0.07-0.09 %,
-# 0.35 -> 0.06 %, 0.5 -> 0.05 %, 0.5 with 30 % second -> 0.03 %; gcs bench tsp, issue 15)
-P_BOUNDARY_KICK = 0.5
-P_SECOND_BOUNDARY = 0.3
+P_SECOND_BOUNDARY = 0.3  # boundary kicks that move a second boundary (see tsp.BOUNDARY_KICKS)
+BOUNDARY_DRAWS = 3  # a boundary kick makes the cheapest of this many random boundary moves
 USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instead of 0.36 % (N = 200)
 
 
@@ -585,7 +582,8 @@ def _boundary_kick(t, pos, c, cls, nbr, seg_end, cand, fixed_hi, queue, inq, ht)
     classes (the move of `_try_boundary` made whatever it costs): the ends of the
     class paths are a global choice that kicks inside one segment rarely change.
     Returns (kicked, cost change)."""
-    for _ in range(8):
+    best, bi, bb, bj, found = 0.0, -1, 0, 0, 0
+    for _ in range(4 * BOUNDARY_DRAWS):
         a = t[cand[np.random.randint(0, cand.size)]]
         w = nbr[a, np.random.randint(0, nbr.shape[1])]
         if w < 0:
@@ -594,9 +592,15 @@ def _boundary_kick(t, pos, c, cls, nbr, seg_end, cand, fixed_hi, queue, inq, ht)
         if i < 0:
             continue
         delta = -_boundary_gain(t, c, i, b, j)
-        _boundary_apply(t, pos, i, b, j, queue, inq, ht)
-        return True, delta
-    return False, 0.0
+        if bi < 0 or delta < best:
+            best, bi, bb, bj = delta, i, b, j
+        found += 1
+        if found == BOUNDARY_DRAWS:
+            break
+    if bi < 0:
+        return False, 0.0
+    _boundary_apply(t, pos, bi, bb, bj, queue, inq, ht)
+    return True, best
 
 
 @nb.njit(cache=True)
@@ -833,9 +837,9 @@ def _restore_range(t, pos, src, lo, hi):
 
 
 @nb.njit(cache=True)
-def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0):
-    """Iterated local search: kick (with classes, with probability P_BOUNDARY_KICK
-    one or two forced class-boundary moves; else a double bridge inside a priority
+def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0, p_boundary=0.0):
+    """Iterated local search: kick (with classes, with probability p_boundary one or
+    two forced class-boundary moves; else a double bridge inside a priority
     segment, or with probability 1 - p_bridge a segment swap or reversal), repair,
     accept improvements, ties and, with a small probability, slightly worse tours
     (escapes the small funnels of tiny instances); restart from the best after a
@@ -862,7 +866,7 @@ def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_w
     stall = 0
     for _ in range(iters):
         ht[2], ht[3] = n, -1
-        if seg_lo.shape[0] > 1 and np.random.random() < P_BOUNDARY_KICK:
+        if seg_lo.shape[0] > 1 and np.random.random() < p_boundary:
             kicked, delta = _boundary_kick(t, pos, c, cls, nbr, hi, cand, fixed_hi, queue, inq, ht)
             if kicked and np.random.random() < P_SECOND_BOUNDARY:
                 delta += _boundary_kick(t, pos, c, cls, nbr, hi, cand, fixed_hi, queue, inq, ht)[1]

@@ -24,7 +24,7 @@ def test_tsp_kernels_agree():
     p = rng.uniform(0, 100, (60, 2))
     c = np.ascontiguousarray(np.sqrt(((p[:, None] - p[None]) ** 2).sum(-1)))
     cls = np.r_[0, rng.integers(1, 4, 59)].astype(np.int64)
-    args = (c, cls, 300, 7, 12, 5, 59, 1 << 30, 0.05, 0.02, 100, 1.0)
+    args = (c, cls, 300, 7, 12, 5, 59, 1 << 30, 0.05, 0.02, 100, 1.0, 0.5)
     ta, ca = aot.ils(*args)
     tj, cj = jit.ils(*args)
     assert np.array_equal(ta, tj) and ca == cj

@@ -20,9 +20,12 @@ Solvers
   instances, see tests), `ils` above.
 - `ils`: iterated local search, 2-opt, Or-opt and Or-3opt (segment insertion of any
   length) moves inside priority segments driven by neighbour lists (own class and
-  adjacent classes) with don't-look bits, perturbed by double bridges inside a
-  priority segment (the local-search hybrid the thesis's Moscato reference
-  suggests), the tour cost kept by the moves' gains. Kernels: `gcs.planning.tsp_kernels`.
+  adjacent classes) with don't-look bits, plus a class-boundary move (the end of one
+  segment and the start of the next turned so that the boundary edge joins two near
+  nodes of adjacent classes), perturbed by double bridges inside a priority segment
+  and, with classes, by forced boundary moves (the local-search hybrid the thesis's
+  Moscato reference suggests), the tour cost kept by the moves' gains. Kernels:
+  `gcs.planning.tsp_kernels`.
 """
 
 from __future__ import annotations
@@ -144,16 +147,24 @@ def default_iterations(n_jobs: int) -> int:
     return int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
 
 
+# share of the kicks that are forced class-boundary moves when there are classes, 30 % of
+# them moving a second boundary (tsp_kernels.P_SECOND_BOUNDARY); three classes, N = 200, 50
+# instances, mean gap to LKH: 0.2 -> 0.07-0.09 %, 0.35 -> 0.06 %, 0.5 -> 0.05 %, 0.5 with
+# the second boundary -> 0.03 % (issue 15, measured interleaved on a loaded machine)
+BOUNDARY_KICKS = 0.5
 RESTART_AFTER = 1000  # kicks without a new best before the ILS goes back to it (measured: gcs bench tsp)
 
 
 def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=10,
-        adjacent_neighbours=None, kick_len=None, accept_worse=None, bridge_kicks=None) -> TourResult:
+        adjacent_neighbours=None, kick_len=None, accept_worse=None, bridge_kicks=None,
+        boundary_kicks=None) -> TourResult:
     """Iterated local search (default solver), class order respected. `neighbours`
     nearest of the same class and `adjacent_neighbours` of the adjacent classes per
     node; kicks span at most `kick_len` positions, a share `bridge_kicks` of them
-    double bridges (the rest segment swaps and reversals); `accept_worse` is the
-    chance of keeping a tour up to 2 % worse than the best (defaults: `_ils_settings`)."""
+    double bridges (the rest segment swaps and reversals), with classes a share
+    `boundary_kicks` of all kicks forced class-boundary moves; `accept_worse` is the
+    chance of keeping a tour up to 2 % worse than the best (defaults: `_ils_settings`,
+    `BOUNDARY_KICKS`)."""
     c, cls = _internal(cost, priorities, closed)
     n = c.shape[0]
     n_jobs = np.asarray(cost).shape[0] - 1
@@ -164,7 +175,9 @@ def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=
         t = _initial_sorted(cls)
     else:
         fixed_hi = n - 1 if closed else n - 2
-        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER, p_bridge)
+        p_bd = BOUNDARY_KICKS if boundary_kicks is None else float(boundary_kicks)
+        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER,
+                      p_bridge, p_bd)
     ms = (time.perf_counter() - t0) * 1e3
     return _result(t, c, cls, closed, "ils", ms)
 

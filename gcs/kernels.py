@@ -10,6 +10,7 @@ the numba JIT versions (cached) are used then.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import os
@@ -78,6 +79,7 @@ M_TOP_PAD = -2  # glibc mallopt parameter (malloc.h)
 TOP_PAD_BYTES = 64 << 20
 
 
+@functools.cache  # once per process
 def keep_freed_memory() -> None:
     """Lets glibc keep 64 MB of freed heap instead of returning it to the OS at every
     free. A kernel call allocates its outputs (2 MB for 10 000 flatness samples); with
@@ -88,18 +90,11 @@ def keep_freed_memory() -> None:
     import ctypes
     import ctypes.util
 
-    global _PADDED
-    if _PADDED:
-        return
-    _PADDED = True
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
         libc.mallopt(M_TOP_PAD, TOP_PAD_BYTES)
     except (OSError, AttributeError):
         pass
-
-
-_PADDED = False
 
 
 def jit(group: str):

@@ -6,8 +6,6 @@ jobs and none of the other's. A vehicle that does not stand at a fleet home is r
 with a message naming where it stands and where the plan's vehicles start. No
 browser: the panels on a real viser server. Parameter set: crazyflie2."""
 
-import threading
-
 import numpy as np
 import pytest
 
@@ -41,19 +39,12 @@ def _planned_app(server, doc, tmp_path, fleet, homes, clock):
     return app
 
 
-def _record_positions(fleet, ids, stop: threading.Event, out: dict) -> None:
-    while not stop.wait(0.05):
-        for vid in ids:
-            e = fleet.vehicle(vid).estimate
-            if e is not None:
-                out[vid].append(np.array(e["pos"], float))
-
-
 def test_the_fleet_tab_flies_each_vehicle_its_own_route(tmp_path):
     import viser
 
     from gcs.commands.serve import vehicle_homes
     from gcs.fleet import Fleet
+    from gcs.flight_log import series
     from gcs.sitl import Simulation
 
     doc = two_vehicle_mission()
@@ -61,7 +52,6 @@ def test_the_fleet_tab_flies_each_vehicle_its_own_route(tmp_path):
     fleet = Fleet(sim.ground_session())
     fleet.own_session = True
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    stop, seen = threading.Event(), {1: [], 2: []}
     try:
         sim.start()
         fleet.start_heartbeats(0.25)
@@ -72,18 +62,17 @@ def test_the_fleet_tab_flies_each_vehicle_its_own_route(tmp_path):
         panel.on_log_closed = logs.append
         panel.act("Upload", [1, 2])
         until(lambda: all(panel.rows[v].uploaded for v in (1, 2)), "both uploaded", WAIT_S, 0.05)
-        threading.Thread(target=_record_positions, args=(fleet, [1, 2], stop, seen), daemon=True).start()
         panel.act("Start", [1, 2])
         until(lambda: logs, "the flight over and its log closed", WAIT_S, 0.1)
         assert not [t for t, _ in panel.notices if "failed" in t], panel.notices
         jobs = {j["id"]: np.array(j["position"]) for j in doc["jobs"]}
+        truth, _, _ = series(logs[0], {1, 2})  # every frame the flight sent, whatever the load
         for vid, fleet_id in ((1, "cf1"), (2, "cf2")):
-            track = np.array(seen[vid])
+            track = np.array(list(truth[vid].values()))
             near = {j for j, p in jobs.items() if np.min(np.linalg.norm(track - p, axis=1)) < JOB_REACHED_M}
             assert near == set(routes[fleet_id]), (vid, near, routes)
             assert fleet.vehicle(vid).mode == "idle"
     finally:
-        stop.set()
         fleet.close()
         sim.stop()
         server.stop()

@@ -163,7 +163,10 @@ class Vehicle:
         self.subs: list[Subscription] = []
         self.reachable = False
         self.lost_events: list[float] = []
-        self.estimate = self.truth = self.setpoint = None
+        # the latest ODOMETRY (estimate, truth) and POSITION_TARGET_LOCAL_NED frames,
+        # turned into states when read (`estimate`, `truth`, `setpoint`), not on receipt
+        self._latest: dict[str, object] = {}
+        self._states: dict[str, tuple] = {}  # name -> (the frame, its state)
         self.mode = None
         self.custom = {}
         self.heartbeat_t = None
@@ -250,19 +253,44 @@ class Vehicle:
 
     def _update(self, m, t: str, now: float) -> None:
         if t == "ODOMETRY":
-            st = frames.odometry_to_state(m)
-            if m.get_srcComponent() == dialect.TRUTH_COMPID:
-                self.truth = st
-            else:
-                self.estimate = st
+            self._latest["truth" if m.get_srcComponent() == dialect.TRUTH_COMPID else "estimate"] = m
         elif t == "POSITION_TARGET_LOCAL_NED":
-            self.setpoint = frames.position_target_to_setpoint(m)
+            self._latest["setpoint"] = m
         elif t == "HEARTBEAT" and m.get_srcComponent() == dialect.AUTOPILOT_COMPID:
             self.custom = dialect.decode_custom_mode(m.custom_mode)
             self.mode = self.custom["mode"]
             self.heartbeat_t = now
         elif t == "STATUSTEXT":
             self.statustext.append((now, m.text))
+
+    def _state(self, name: str, convert):
+        """The state of the latest frame kept as `name`, converted once (None before
+        the first): the receive path keeps frames, only readers pay for the turn into
+        ENU/FLU (50 Hz of estimate and truth per vehicle, most never read)."""
+        with self.lock:
+            m = self._latest.get(name)
+            if m is None:
+                return None
+            got = self._states.get(name)
+            if got is None or got[0] is not m:
+                got = (m, convert(m))
+                self._states[name] = got
+            return got[1]
+
+    @property
+    def estimate(self) -> dict | None:
+        """The latest estimate (gcs.link.frames.odometry_to_state), None before one."""
+        return self._state("estimate", frames.odometry_to_state)
+
+    @property
+    def truth(self) -> dict | None:
+        """The SITL's latest true state (component 25), None before one."""
+        return self._state("truth", frames.odometry_to_state)
+
+    @property
+    def setpoint(self) -> dict | None:
+        """The latest setpoint (frames.position_target_to_setpoint), None before one."""
+        return self._state("setpoint", frames.position_target_to_setpoint)
 
     # ---- commands ----
     def command(self, command: int, params=(0, 0, 0, 0, 0, 0, 0), *, timeout: float = COMMAND_TIMEOUT_S,

@@ -40,6 +40,20 @@ from gcs.link import transport
 
 SIM_CLOCK_MSGID = 52010  # gcs.xml
 _CLOCK_FLAGS_AT = 10 + 9  # v2 header, then time_usec (8) and target_system (1)
+# The receive loop waits for a datagram this long at most when nothing is due (it used
+# to poll every 2 ms: 500 wake-ups a second per bridge, most of an idle bridge's CPU),
+# and HELD_POLL_S while fault injection may hold frames back (released 3 ms late).
+IDLE_POLL_S = 0.25
+HELD_POLL_S = 0.002
+
+
+def drain_wakeups(sock) -> None:
+    """Empties the wake-up socket of a receive loop."""
+    try:
+        while sock.recv(4096, socket.MSG_DONTWAIT):
+            pass
+    except (BlockingIOError, OSError):
+        pass
 
 
 def clock_flags(frame: bytes) -> int | None:
@@ -156,6 +170,7 @@ class Bridge:
             self.udp_port = self.sock.getsockname()[1]
         self.cut = threading.Event()  # set: the link is cut (nothing forwarded)
         self.stop_event = threading.Event()
+        self._wake_r, self._wake_w = socket.socketpair()  # wakes the receive loop (cut, close)
         self.sub = self.session.declare_subscriber(transport.down_key(vehicle_id), self._on_down)
         self.thread = threading.Thread(target=self._run, name=f"bridge-{vehicle_id}", daemon=True)
         self.thread.start()
@@ -246,28 +261,50 @@ class Bridge:
                 else:
                     self._up(bytes(m.get_msgbuf()))
             else:
-                r, _, _ = select.select([self.sock], [], [], 0.002)
-                if r:
-                    while True:
-                        try:
-                            data, addr = self.sock.recvfrom(65536, socket.MSG_DONTWAIT)
-                        except BlockingIOError:
-                            break
-                        if addr[0] != "127.0.0.1":
-                            continue
-                        self.peer = addr
-                        self._up(data)
-            if not self.lockstep:  # lock-step releases held frames at the next clock frame
-                for f in self.faults_up.expired():
-                    if not self.cut.is_set():
-                        self._publish(f)
-                for f in self.faults_down.expired():
-                    if not self.cut.is_set():
-                        self._to_vehicle(f)
-            silent = not self.lockstep and time.monotonic() - self.last_heard > self.silence_timeout
-            if self.token is not None and (self.cut.is_set() or silent):
-                self.token.undeclare()
-                self.token = None
+                r, _, _ = select.select([self.sock, self._wake_r], [], [], self._poll_timeout())
+                if self._wake_r in r:
+                    drain_wakeups(self._wake_r)
+                if self.sock in r:
+                    self._receive()
+            self._housekeeping()
+
+    def _receive(self) -> None:
+        """Every datagram queued on the UDP socket, up."""
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65536, socket.MSG_DONTWAIT)
+            except BlockingIOError:
+                return
+            if addr[0] != "127.0.0.1":
+                continue
+            self.peer = addr
+            self._up(data)
+
+    def _poll_timeout(self) -> float:
+        """How long the loop may wait for a datagram: the age at which held frames are
+        released while fault injection runs (wall clock), else until the silence
+        timeout is due, at most IDLE_POLL_S (a cut, a resume and close wake it at once)."""
+        if not self.lockstep and (self.faults_up.active or self.faults_down.active):
+            return HELD_POLL_S
+        if self.token is not None and not self.lockstep:
+            due = self.last_heard + self.silence_timeout - time.monotonic()
+            return min(IDLE_POLL_S, max(0.0, due) + 0.001)
+        return IDLE_POLL_S
+
+    def _housekeeping(self) -> None:
+        """Held frames that are due (wall clock), and the liveliness token withdrawn
+        when the link is cut or the vehicle went silent."""
+        if not self.lockstep:  # lock-step releases held frames at the next clock frame
+            for f in self.faults_up.expired():
+                if not self.cut.is_set():
+                    self._publish(f)
+            for f in self.faults_down.expired():
+                if not self.cut.is_set():
+                    self._to_vehicle(f)
+        silent = not self.lockstep and time.monotonic() - self.last_heard > self.silence_timeout
+        if self.token is not None and (self.cut.is_set() or silent):
+            self.token.undeclare()
+            self.token = None
 
     def cut_link(self, cut: bool = True) -> None:
         """Stops (or resumes) forwarding in both directions, as a radio going out of
@@ -276,9 +313,17 @@ class Bridge:
             self.cut.set()
         else:
             self.cut.clear()
+        self._wake()
+
+    def _wake(self) -> None:
+        try:
+            self._wake_w.send(b"x", socket.MSG_DONTWAIT)
+        except (BlockingIOError, OSError):  # full (a wake-up is pending anyway) or closed
+            pass
 
     def close(self) -> None:
         self.stop_event.set()
+        self._wake()
         self.thread.join(timeout=2)
         try:
             if self.token is not None:
@@ -288,6 +333,8 @@ class Bridge:
             pass
         if self.sock:
             self.sock.close()
+        self._wake_r.close()
+        self._wake_w.close()
         if self.own_session:
             self.session.close()
 

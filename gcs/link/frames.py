@@ -45,19 +45,42 @@ def yaw_ned_to_enu(yaw: float) -> float:
     return math.atan2(math.sin(y), math.cos(y))
 
 
+# One frame's fields (the ground turns every received frame it keeps): the same maps on
+# plain floats, without numpy's per-call cost for 3 and 4 numbers (ned_to_enu on a
+# list took ~30 us, quat_ned_frd_to_enu_flu ~40 us; these take 1-3 us).
+
+def _enu(n: float, e: float, d: float) -> np.ndarray:
+    return np.array((e, n, -d))
+
+
+def _qmul(p, q) -> tuple:
+    """Hamilton product p (x) q of [w, x, y, z] tuples, (2.25)-(2.31)."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return (pw * qw - px * qx - py * qy - pz * qz, pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx, pw * qz + px * qy - py * qx + pz * qw)
+
+
+_Q_ENU_NED_T = tuple(float(v) for v in _Q_ENU_NED)
+_Q_FRD_FLU_T = tuple(float(v) for v in _Q_FRD_FLU)
+
+
+def _quat_enu_flu(q) -> np.ndarray:
+    """quat_ned_frd_to_enu_flu of one quaternion."""
+    out = _qmul(_qmul(_Q_ENU_NED_T, tuple(float(v) for v in q)), _Q_FRD_FLU_T)
+    return np.array(out) if out[0] >= 0 else -np.array(out)
+
+
 def odometry_to_state(m) -> dict:
     """ODOMETRY (frame LOCAL_NED, twist in LOCAL_NED) -> ENU/FLU state."""
-    pos = ned_to_enu([m.x, m.y, m.z])
-    vel = ned_to_enu([m.vx, m.vy, m.vz])
-    q = quat_ned_frd_to_enu_flu(list(m.q))
-    omega = frd_to_flu([m.rollspeed, m.pitchspeed, m.yawspeed])
-    cov = list(m.pose_covariance)
+    cov = m.pose_covariance
     pos_var = [cov[6], cov[0], cov[11]] if not math.isnan(cov[0]) else [math.nan] * 3
-    return {"t_us": int(m.time_usec), "pos": pos, "vel": vel, "q": q, "omega": omega,
+    return {"t_us": int(m.time_usec), "pos": _enu(m.x, m.y, m.z), "vel": _enu(m.vx, m.vy, m.vz),
+            "q": _quat_enu_flu(m.q), "omega": np.array((float(m.rollspeed), -m.pitchspeed, -m.yawspeed)),
             "pos_var": pos_var}
 
 
 def position_target_to_setpoint(m) -> dict:
-    return {"t_ms": int(m.time_boot_ms), "pos": ned_to_enu([m.x, m.y, m.z]),
-            "vel": ned_to_enu([m.vx, m.vy, m.vz]), "acc": ned_to_enu([m.afx, m.afy, m.afz]),
+    return {"t_ms": int(m.time_boot_ms), "pos": _enu(m.x, m.y, m.z),
+            "vel": _enu(m.vx, m.vy, m.vz), "acc": _enu(m.afx, m.afy, m.afz),
             "yaw": yaw_ned_to_enu(m.yaw)}

@@ -68,9 +68,10 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
         params: str = "crazyflie2", seed: int = 1, cut_link_at_s: float | None = None,
         cut_vehicle: int = 1, rotor_tau: float | None = None, overrides: dict | None = None,
         rotor_model: str = "dc", controller: str = "se3", crazyflies=None,
-        connect: str | None = None) -> dict:
+        connect: str | None = None, bridge: str = "vehicle") -> dict:
     """Flies `path_or_traj` (a file name or a Trajectory) in SITL; returns the figures of
-    the module docstring per vehicle and for vehicle 1 at the top level. `crazyflies`
+    the module docstring per vehicle and for vehicle 1 at the top level. `bridge`: a
+    bridge process per vehicle, or "site": one for all (gcs.sitl.Simulation). `crazyflies`
     (cflib URIs): fly those vehicles over CRTP instead (gcs.crtp_flight). `connect`: a
     Zenoh router (gcs router) the ground and the bridges connect to, instead of the
     ground listening on loopback."""
@@ -105,7 +106,7 @@ def fly(path_or_traj, *, vehicles: int = 1, sensors: str = "perfect", lockstep: 
     sim = Simulation(vehicles, sensors=sensors, params=params, lockstep=lockstep, loss=loss,
                      key_file=key_file, homes=[tuple(h) for h in plan.homes], seed=seed,
                      rotor_tau=rotor_tau, overrides=overrides, rotor_model=rotor_model, controller=controller,
-                     volume=volume, connect=connect)
+                     volume=volume, connect=connect, bridge=bridge)
     fleet = session = None
     wall0 = time.perf_counter()
     try:

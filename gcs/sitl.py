@@ -1,6 +1,7 @@
 """Starting simulated vehicles: SITL processes (firmware/sitl, built into
 build/firmware/sitl/sitl) and their bridges (`python -m gcs.link.bridge`), each bridge a
-process with its own Zenoh session connected to the ground's listen endpoint.
+process with its own Zenoh session connected to the ground's listen endpoint (or, with
+bridge="site", one bridge process for all the vehicles: one session, one loop).
 
     with Simulation(3, sensors="perfect", lockstep=True) as sim:
         fleet = Fleet(listen=[sim.endpoint]) ...
@@ -48,6 +49,9 @@ CONTROLLERS = facts.CONTROLLERS
 ROTOR_CONTROLS = facts.ROTOR_CONTROLS
 
 
+# Simulation's bridges: a process per vehicle (its link can be killed alone), or one
+# process for all the vehicles (gcs.link.bridge.Site: one Zenoh session, one loop)
+BRIDGES = ("vehicle", "site")
 MAX_SITL_ANCHORS = 8  # SITL_MAX_ANCHORS of firmware/sitl/sitl_sensors.h
 
 
@@ -210,23 +214,34 @@ class SitlProcess:
                 self.proc.wait(2)
 
 
+def _bridge_process(vehicle_ids, connect: str, loss: float, seed: int | None, silence_timeout: float,
+                    lockstep: bool, netns: str | None, routed: bool) -> tuple[subprocess.Popen, dict]:
+    """python -m gcs.link.bridge for `vehicle_ids` (one: a vehicle's bridge; several: a
+    site), started; (the process, its READY fields)."""
+    args = netns_prefix(netns) + [sys.executable, "-m", "gcs.link.bridge"]
+    for vid in vehicle_ids:
+        args += ["--vehicle", str(vid)]
+    args += ["--connect", connect, "--loss", str(loss), "--silence-timeout", str(silence_timeout)]
+    if seed is not None:
+        args += ["--seed", str(seed)]
+    if lockstep:
+        args.append("--lockstep")
+    if routed:  # `connect` is a router
+        args.append("--routed")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            preexec_fn=_die_with_parent)
+    what = f"bridge {vehicle_ids[0]}" if len(vehicle_ids) == 1 else f"site bridge {vehicle_ids}"
+    return proc, _read_ready(proc, what, timeout=20.0)
+
+
 class BridgeProcess:
     def __init__(self, vehicle_id: int, connect: str, *, loss: float = 0.0, seed: int | None = None,
                  silence_timeout: float = 3.0, lockstep: bool = False, netns: str | None = None,
                  routed: bool = False):
-        args = netns_prefix(netns) + [sys.executable, "-m", "gcs.link.bridge", "--vehicle", str(vehicle_id),
-                "--connect", connect, "--loss", str(loss), "--silence-timeout", str(silence_timeout)]
-        if seed is not None:
-            args += ["--seed", str(seed)]
-        if lockstep:
-            args.append("--lockstep")
-        if routed:  # `connect` is a router
-            args.append("--routed")
-        env = dict(os.environ)
-        env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
-                                     preexec_fn=_die_with_parent)
-        info = _read_ready(self.proc, f"bridge {vehicle_id}", timeout=20.0)
+        self.proc, info = _bridge_process([vehicle_id], connect, loss, seed, silence_timeout, lockstep,
+                                          netns, routed)
         self.udp_port = int(info["udp_port"])
 
     def kill(self) -> None:
@@ -242,6 +257,35 @@ class BridgeProcess:
                 self.proc.wait(3)
             except subprocess.TimeoutExpired:
                 self.kill()
+
+
+class SiteBridgeProcess(BridgeProcess):
+    """The bridges of several vehicles in one process (gcs.link.bridge.Site: one Zenoh
+    session, one receive loop); `links` gives each vehicle's view of it. Fault
+    injection: vehicle i seeded with seed + i."""
+
+    def __init__(self, vehicle_ids, connect: str, *, loss: float = 0.0, seed: int | None = None,
+                 silence_timeout: float = 3.0, lockstep: bool = False, netns: str | None = None,
+                 routed: bool = False):
+        self.proc, info = _bridge_process(list(vehicle_ids), connect, loss, seed, silence_timeout, lockstep,
+                                          netns, routed)
+        ports = dict(kv.split(":") for kv in info["udp_ports"].split(","))
+        self.links = [SiteLink(self, int(vid), int(ports[str(vid)])) for vid in vehicle_ids]
+
+
+class SiteLink:
+    """One vehicle's link through a site's bridge process (Simulation.bridges entry)."""
+
+    def __init__(self, site: SiteBridgeProcess, vehicle_id: int, udp_port: int):
+        self.site, self.vehicle_id, self.udp_port = site, vehicle_id, udp_port
+        self.proc = site.proc
+
+    def kill(self) -> None:
+        raise RuntimeError(f"vehicle {self.vehicle_id}: its bridge is a site's, shared with other vehicles; "
+                           "killing it would cut them all (a per-vehicle bridge: Simulation(bridge='vehicle'))")
+
+    def stop(self) -> None:
+        self.site.stop()
 
 
 def netns_prefix(netns: str | None) -> list[str]:
@@ -264,11 +308,15 @@ class Simulation:
                  ids=None, rotor_tau: float | None = None, overrides: dict | None = None,
                  crtp_port: int | None = None,
                  rotor_model: str = "dc", controller: str = "se3", rotor_control: str | None = None,
-                 volume=None, anchors=None, connect: str | None = None, netns: str | None = None):
+                 volume=None, anchors=None, connect: str | None = None, netns: str | None = None,
+                 bridge: str = "vehicle"):
         if n < 1:
             raise InputError("--vehicles: at least 1")
         if connect is not None and endpoint is not None:
             raise InputError("--connect: the ground either listens (endpoint) or connects to a router, not both")
+        if bridge not in BRIDGES:
+            raise InputError(f"bridge: {bridge!r} is not one of {', '.join(BRIDGES)}")
+        self.bridge = bridge
         self.routed = connect is not None
         self.netns = netns
         if connect is not None:
@@ -286,7 +334,7 @@ class Simulation:
         self.lockstep = lockstep
         self.crtp_port = crtp_port  # vehicle i (from 0) answers CRTP on crtp_port + i
         self.sitls: list[SitlProcess] = []
-        self.bridges: list[BridgeProcess] = []
+        self.bridges: list = []  # per vehicle (in ids order): a BridgeProcess or a SiteLink
         self.clock = None
 
     def start(self) -> "Simulation":
@@ -294,12 +342,7 @@ class Simulation:
         there; Zenoh retries the connection until it does) and the SITL processes."""
         rng = random.Random(self.seed)
         try:
-            for i, vid in enumerate(self.ids):
-                b = BridgeProcess(vid, self.endpoint, loss=self.loss,
-                                  seed=None if self.loss == 0 else self.seed * 100 + vid,
-                                  silence_timeout=3.0, lockstep=self.lockstep, netns=self.netns,
-                                  routed=self.routed)
-                self.bridges.append(b)
+            self._start_bridges()
             for i, vid in enumerate(self.ids):
                 offset = rng.randrange(1_000_000, 50_000_000)  # each vehicle its own clock
                 s = SitlProcess(vid, self.bridges[i].udp_port, home=self.homes[i],
@@ -315,6 +358,17 @@ class Simulation:
 
             self.clock = WallClock()
         return self
+
+    def _start_bridges(self) -> None:
+        """A bridge process per vehicle, or one site process for all (the same seeds)."""
+        seed = None if self.loss == 0 else self.seed * 100
+        kw = dict(loss=self.loss, silence_timeout=3.0, lockstep=self.lockstep, netns=self.netns,
+                  routed=self.routed)
+        if self.bridge == "site":
+            self.bridges += SiteBridgeProcess(self.ids, self.endpoint, seed=seed, **kw).links
+            return
+        for vid in self.ids:
+            self.bridges.append(BridgeProcess(vid, self.endpoint, seed=None if seed is None else seed + vid, **kw))
 
     def ground_session(self):
         """The ground's Zenoh session: listening on self.endpoint, or (routed) a client

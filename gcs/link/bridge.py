@@ -24,6 +24,9 @@ until a grant without it. The silence timeout does not apply: a paused vehicle i
 silent by design.
 
     python -m gcs.link.bridge --vehicle 1 [--udp-port 0] [--connect tcp/127.0.0.1:7447]
+
+A site (`--vehicle 1 --vehicle 2 ...`, class Site): the bridges of several vehicles in
+one process, on one Zenoh session and one receive loop.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from __future__ import annotations
 import argparse
 import random
 import select
+import selectors
 import socket
 import sys
 import threading
@@ -138,13 +142,14 @@ class Faults:
 
 
 class Bridge:
-    """One vehicle's bridge (UDP or serial) on a Zenoh session of its own."""
+    """One vehicle's bridge (UDP or serial) on a Zenoh session of its own (or `session`),
+    with a receive thread of its own (loop=False: a Site runs its receive loop)."""
 
     def __init__(self, vehicle_id: int, *, udp_port: int = 0, vehicle_port: int | None = None,
                  serial: str | None = None, baud: int = 57600,
                  listen: list[str] | None = None, connect: list[str] | None = None,
                  loss: float = 0.0, seed: int | None = None, silence_timeout: float = 3.0,
-                 session=None, lockstep: bool = False, routed: bool = False):
+                 session=None, lockstep: bool = False, routed: bool = False, loop: bool = True):
         self.vehicle_id = vehicle_id
         self.lockstep = lockstep
         self.silence_timeout = silence_timeout
@@ -172,8 +177,10 @@ class Bridge:
         self.stop_event = threading.Event()
         self._wake_r, self._wake_w = socket.socketpair()  # wakes the receive loop (cut, close)
         self.sub = self.session.declare_subscriber(transport.down_key(vehicle_id), self._on_down)
-        self.thread = threading.Thread(target=self._run, name=f"bridge-{vehicle_id}", daemon=True)
-        self.thread.start()
+        self.thread = None
+        if loop:
+            self.thread = threading.Thread(target=self._run, name=f"bridge-{vehicle_id}", daemon=True)
+            self.thread.start()
 
     # --- serial ---
     def _open_serial(self, device: str, baud: int) -> None:
@@ -324,7 +331,8 @@ class Bridge:
     def close(self) -> None:
         self.stop_event.set()
         self._wake()
-        self.thread.join(timeout=2)
+        if self.thread is not None:
+            self.thread.join(timeout=2)
         try:
             if self.token is not None:
                 self.token.undeclare()
@@ -339,8 +347,80 @@ class Bridge:
             self.session.close()
 
 
+class Site:
+    """The bridges of several vehicles (a vehicle site: the SITL processes of one host,
+    or the Crazyflies one radio serves) in one process: one Zenoh session, one receive
+    loop over every vehicle's UDP socket. Each vehicle's link is a Bridge as above (its
+    own keys, liveliness token, fault injection seeded with seed + its id, lock-step
+    handling and cut), so a site behaves as that many bridges; it costs one session and
+    one thread's wake-ups instead of one per vehicle (issue 14: 20 vehicles on 2 cores)."""
+
+    def __init__(self, vehicle_ids, *, listen: list[str] | None = None, connect: list[str] | None = None,
+                 loss: float = 0.0, seed: int | None = None, silence_timeout: float = 3.0,
+                 lockstep: bool = False, routed: bool = False):
+        ids = [int(v) for v in vehicle_ids]
+        if not ids or len(set(ids)) != len(ids):
+            raise ValueError("a site needs distinct vehicle ids")
+        self.session = transport.open_session(listen, connect, routed=routed)
+        self.bridges: dict[int, Bridge] = {}
+        try:
+            for vid in ids:
+                self.bridges[vid] = Bridge(vid, session=self.session, loss=loss,
+                                           seed=None if seed is None else seed + vid,
+                                           silence_timeout=silence_timeout, lockstep=lockstep, loop=False)
+        except BaseException:
+            self._close_bridges()
+            self.session.close()
+            raise
+        self.selector = selectors.DefaultSelector()
+        for b in self.bridges.values():
+            self.selector.register(b.sock, selectors.EVENT_READ, (b, False))
+            self.selector.register(b._wake_r, selectors.EVENT_READ, (b, True))
+        self.stop_event = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="bridge-site", daemon=True)
+        self.thread.start()
+
+    @property
+    def udp_ports(self) -> dict[int, int]:
+        return {vid: b.udp_port for vid, b in self.bridges.items()}
+
+    def _run(self) -> None:
+        """Waits for any vehicle's datagram (or wake-up); the vehicles heard are looked
+        after at once, all of them when the earliest of their timers is due."""
+        bridges = list(self.bridges.values())
+        due = 0.0
+        while not self.stop_event.is_set():
+            now = time.monotonic()
+            if now >= due:
+                for b in bridges:
+                    b._housekeeping()
+                due = now + min(b._poll_timeout() for b in bridges)
+            for key, _ in self.selector.select(max(0.0, due - time.monotonic())):
+                b, wake = key.data
+                if wake:
+                    drain_wakeups(b._wake_r)
+                else:
+                    b._receive()
+                b._housekeeping()
+
+    def _close_bridges(self) -> None:
+        for b in self.bridges.values():
+            b.close()
+
+    def close(self) -> None:
+        self.stop_event.set()
+        for b in self.bridges.values():
+            b._wake()
+        self.thread.join(timeout=2)
+        self.selector.close()
+        self._close_bridges()
+        self.session.close()
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--vehicle", type=int, required=True, help="vehicle id (MAVLink system id)")
+    p.add_argument("--vehicle", type=int, action="append", required=True,
+                   help="vehicle id (MAVLink system id); repeated: one process bridges them all "
+                   "(a site: one Zenoh session, one receive loop; UDP only)")
     p.add_argument("--udp-port", type=int, default=0, help="UDP port to bind on 127.0.0.1 (0: free)")
     p.add_argument("--vehicle-port", type=int, help="the vehicle's UDP port (default: learnt from its frames)")
     p.add_argument("--serial", help="serial device of a radio instead of UDP")
@@ -366,13 +446,34 @@ def run(args) -> int:
         raise InputError("--loss: must be in [0, 1)")
     if not args.connect and not args.listen:
         raise InputError("--connect/--listen: give at least one Zenoh endpoint")
-    b = Bridge(args.vehicle, udp_port=args.udp_port, vehicle_port=args.vehicle_port,
+    if len(args.vehicle) > 1:
+        return _run_site(args)
+    b = Bridge(args.vehicle[0], udp_port=args.udp_port, vehicle_port=args.vehicle_port,
                serial=args.serial, baud=args.baud, listen=args.listen, connect=args.connect,
                loss=args.loss, seed=args.seed, silence_timeout=args.silence_timeout,
                lockstep=args.lockstep, routed=args.routed)
     print(f"READY udp_port={b.udp_port or 0}", flush=True)
     transport.wait_until_stopped()
     b.close()
+    return 0
+
+
+def _run_site(args) -> int:
+    """Several vehicles: a Site. Each vehicle's UDP port is a free one (READY
+    udp_ports=ID:PORT,...), learnt from its frames; fault injection seeded with
+    --seed + the vehicle id."""
+    from gcs.errors import InputError
+
+    if len(set(args.vehicle)) != len(args.vehicle):
+        raise InputError("--vehicle: each vehicle once")
+    for flag, given in (("--serial", args.serial), ("--udp-port", args.udp_port), ("--vehicle-port", args.vehicle_port)):
+        if given:
+            raise InputError(f"{flag}: one vehicle only (a site takes free UDP ports, learns the vehicles')")
+    site = Site(args.vehicle, listen=args.listen, connect=args.connect, loss=args.loss, seed=args.seed,
+                silence_timeout=args.silence_timeout, lockstep=args.lockstep, routed=args.routed)
+    print("READY udp_ports=" + ",".join(f"{v}:{p}" for v, p in site.udp_ports.items()), flush=True)
+    transport.wait_until_stopped()
+    site.close()
     return 0
 
 

@@ -50,6 +50,7 @@ class Subscription:
     def __init__(self, vehicle, types):
         self.vehicle = vehicle
         self.types = set(types)
+        self.ids = {_msg_id(t) for t in self.types}  # the receive path decodes these
         self.q: queue.Queue = queue.Queue()
 
     def __enter__(self):
@@ -163,8 +164,9 @@ class Vehicle:
         self.subs: list[Subscription] = []
         self.reachable = False
         self.lost_events: list[float] = []
-        # the latest ODOMETRY (estimate, truth) and POSITION_TARGET_LOCAL_NED frames,
-        # turned into states when read (`estimate`, `truth`, `setpoint`), not on receipt
+        # the latest ODOMETRY (estimate, truth) and POSITION_TARGET_LOCAL_NED frames
+        # (messages, or their bytes), decoded and turned into states when read
+        # (`estimate`, `truth`, `setpoint`), not on receipt
         self._latest: dict[str, object] = {}
         self._states: dict[str, tuple] = {}  # name -> (the frame, its state)
         self.mode = None
@@ -203,45 +205,79 @@ class Vehicle:
 
     # ---- receiving ----
     def _on_up(self, sample) -> None:
-        data = sample.payload.to_bytes()
-        now = time.monotonic()
+        self._receive(sample.payload.to_bytes(), time.monotonic())
+
+    def _receive(self, data: bytes, now: float) -> None:
+        """A datagram of the vehicle's (received at `now`)."""
         with self.lock:
-            try:
-                msgs = self.rx.parse_buffer(data) or []
-            except Exception as exc:  # a malformed datagram: counted, the link goes on
-                self.bad += 1
-                log.debug("vehicle %d: undecodable datagram (%s)", self.vehicle_id, exc)
+            plain = None if self.fleet.key is not None else _plain_frames(data)
+            if plain is None:  # signed, MAVLink 1, unknown or stray bytes: pymavlink's parser
+                self._parse(data, now)
                 return
-            for m in msgs:
-                t = m.get_type()
-                if t == "BAD_DATA":
+            wanted = set(_KEPT_IDS)
+            for s in self.subs:
+                wanted |= s.ids
+            for msgid, f in plain:
+                if msgid not in wanted:  # counted and logged from its header; decoded if read
+                    if not _crc_ok(msgid, f):
+                        self.bad += 1
+                        continue
+                    self._count_seq(f[5], f[4])
+                    self._took(f, now)
+                    if msgid in _LATEST_IDS:
+                        self._latest[_latest_name(msgid, f[6])] = f
+                    continue
+                try:
+                    m = self.rx.decode(bytearray(f))
+                except Exception:  # its CRC (or payload) is wrong: counted, the link goes on
                     self.bad += 1
                     continue
-                self._count_seq(m)
-                if t == "SIM_CLOCK":
-                    clock = self.fleet.clock
-                    if clock.lockstep:
-                        clock.on_answer(self.vehicle_id, int(m.time_usec))
-                    continue
-                self.frames_rx += 1
-                buf = bytes(m.get_msgbuf())
-                self.bytes_rx += len(buf)
-                self._rx_times.append(now)
-                if self.fleet.tlog is not None:
-                    if self.fleet.clock.lockstep:
-                        self._pending_log.append(buf)
-                    else:
-                        self.fleet.tlog.write(buf)
-                self._update(m, t, now)
-                for s in self.subs:
-                    if t in s.types:
-                        s.q.put(m)
+                self._message(m, m.get_type(), now)
 
-    def _count_seq(self, m) -> None:
-        # one MAVLink channel (one sequence) per sending system: the SITL sends its
+    def _parse(self, data: bytes, now: float) -> None:
+        """Every frame of a datagram through pymavlink's parser (signing, MAVLink 1)."""
+        try:
+            msgs = self.rx.parse_buffer(data) or []
+        except Exception as exc:  # a malformed datagram: counted, the link goes on
+            self.bad += 1
+            log.debug("vehicle %d: undecodable datagram (%s)", self.vehicle_id, exc)
+            return
+        for m in msgs:
+            t = m.get_type()
+            if t == "BAD_DATA":
+                self.bad += 1
+                continue
+            self._message(m, t, now)
+
+    def _message(self, m, t: str, now: float) -> None:
+        """A decoded frame: the clock's answer, or a flight frame kept, counted, logged
+        and handed to the subscriptions that want its type."""
+        self._count_seq(m.get_srcSystem(), m.get_seq())
+        if t == "SIM_CLOCK":
+            clock = self.fleet.clock
+            if clock.lockstep:
+                clock.on_answer(self.vehicle_id, int(m.time_usec))
+            return
+        self._took(bytes(m.get_msgbuf()), now)
+        self._update(m, t, now)
+        for s in self.subs:
+            if t in s.types:
+                s.q.put(m)
+
+    def _took(self, buf: bytes, now: float) -> None:
+        """A flight frame received: counted and logged."""
+        self.frames_rx += 1
+        self.bytes_rx += len(buf)
+        self._rx_times.append(now)
+        if self.fleet.tlog is not None:
+            if self.fleet.clock.lockstep:
+                self._pending_log.append(buf)
+            else:
+                self.fleet.tlog.write(buf)
+
+    def _count_seq(self, key: int, seq: int) -> None:
+        # one MAVLink channel (one sequence) per sending system (key): the SITL sends its
         # autopilot (1) and simulator (25) frames through the same channel
-        key = m.get_srcSystem()
-        seq = m.get_seq()
         last = self._seq.get(key)
         if last is not None:
             gap = (seq - last - 1) % 256
@@ -252,10 +288,8 @@ class Vehicle:
         self._seq[key] = seq
 
     def _update(self, m, t: str, now: float) -> None:
-        if t == "ODOMETRY":
-            self._latest["truth" if m.get_srcComponent() == dialect.TRUTH_COMPID else "estimate"] = m
-        elif t == "POSITION_TARGET_LOCAL_NED":
-            self._latest["setpoint"] = m
+        if t in _LATEST:
+            self._latest[_latest_name(m.get_msgId(), m.get_srcComponent())] = m
         elif t == "HEARTBEAT" and m.get_srcComponent() == dialect.AUTOPILOT_COMPID:
             self.custom = dialect.decode_custom_mode(m.custom_mode)
             self.mode = self.custom["mode"]
@@ -273,7 +307,9 @@ class Vehicle:
                 return None
             got = self._states.get(name)
             if got is None or got[0] is not m:
-                got = (m, convert(m))
+                # a frame kept undecoded (no subscription asked for its type): decoded now
+                msg = self.rx.decode(bytearray(m)) if isinstance(m, bytes) else m
+                got = (m, convert(msg))
                 self._states[name] = got
             return got[1]
 
@@ -385,6 +421,57 @@ class Vehicle:
             self.pub.undeclare()
         except Exception as exc:  # the session closed first: nothing left to undeclare
             log.debug("vehicle %d: undeclare on close: %s", self.vehicle_id, exc)
+
+
+# The receive path (Vehicle._on_up). A vehicle's datagram carries ~4 frames per tick
+# at 50 Hz (ODOMETRY estimate and truth, setpoint, attitude, status, ...) and pymavlink's
+# decode costs ~10-20 us a frame: the ground decodes on receipt only the frames it acts
+# on (_KEPT) or a subscription asks for; the others are counted (sequence, CRC) and
+# logged from their bytes, unchanged, the latest of _LATEST kept for its reader. Signed links, MAVLink 1 and anything unusual go through pymavlink's
+# parser whole.
+_KEPT = ("HEARTBEAT", "STATUSTEXT", "SIM_CLOCK")  # decoded on receipt
+_LATEST = ("ODOMETRY", "POSITION_TARGET_LOCAL_NED")  # the latest kept, decoded when read
+
+
+def _msg_id(name: str) -> int:
+    return getattr(dialect.load(), f"MAVLINK_MSG_ID_{name}")
+
+
+_KEPT_IDS = frozenset(_msg_id(t) for t in _KEPT)
+_LATEST_IDS = frozenset(_msg_id(t) for t in _LATEST)
+_ODOMETRY_ID = _msg_id("ODOMETRY")
+
+
+def _latest_name(msgid: int, compid: int) -> str:
+    """Vehicle._latest's name of a frame of _LATEST (the SITL's truth: component 25)."""
+    if msgid == _ODOMETRY_ID:
+        return "truth" if compid == dialect.TRUTH_COMPID else "estimate"
+    return "setpoint"
+
+
+def _plain_frames(data: bytes) -> list[tuple[int, bytes]] | None:
+    """[(message id, frame)] of a datagram made only of unsigned MAVLink 2 frames of
+    known messages, back to back; None otherwise (the parser's case)."""
+    known = dialect.load().mavlink_map
+    out, i, n = [], 0, len(data)
+    while i < n:
+        if data[i] != 0xFD or i + 12 > n or data[i + 2] & 1:
+            return None
+        end = i + 12 + data[i + 1]
+        msgid = data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16
+        if end > n or msgid not in known:
+            return None
+        out.append((msgid, data[i:end]))
+        i = end
+    return out
+
+
+def _crc_ok(msgid: int, frame: bytes) -> bool:
+    """The frame's checksum (MAVLink 2: X.25 over header and payload, then CRC_EXTRA)."""
+    d = dialect.load()
+    crc = d.x25crc(frame[1:-2])
+    crc.accumulate(bytes((d.mavlink_map[msgid].crc_extra,)))
+    return crc.crc == int.from_bytes(frame[-2:], "little")
 
 
 def _pack(msg, mav) -> bytes:

@@ -1,5 +1,6 @@
 """A fleet through a router (issue 14): N wall-clock SITL vehicles (default 20) at
-50 Hz telemetry, each with its bridge, connected to `gcs router` (zenoh-python in router
+50 Hz telemetry, their bridges in one process (--bridge site, the default: one Zenoh
+session; --bridge vehicle: a process each), connected to `gcs router` (zenoh-python in router
 mode, a process of its own on tcp/127.0.0.1, this machine's root network namespace: one
 host), and the ground a client of the router. The vehicles take off, fly a 4 s line
 started in sync, and land.
@@ -51,6 +52,10 @@ TARGETS = {"vehicles": 20, "loss": 0.0, "latency_p99_ms": 5.0, "start_skew_ms": 
 def add_arguments(p) -> None:
     p.add_argument("--vehicles", type=int, default=20, help="SITL vehicles (default 20, at most 50)")
     p.add_argument("--telemetry-hz", type=float, default=50.0, help="telemetry rate of each vehicle (default 50)")
+    p.add_argument("--bridge", choices=("site", "vehicle"), default="site",
+                   help="site (default): one bridge process for all the vehicles (gcs.link.bridge.Site: one "
+                   "Zenoh session, one receive loop, as one radio serves several Crazyflies); vehicle: a "
+                   "bridge process, and Zenoh session, per vehicle")
     p.add_argument("--no-ui", action="store_true",
                    help="leave the page's telemetry consumer out (ui_frames_per_s null): the link figures without its CPU")
 
@@ -239,7 +244,8 @@ def run(args) -> dict:
     load0 = os.getloadavg()[0]  # the machine's other work, quoted beside the figures
     port = transport.free_port()
     router = _start_router(port)
-    sim = Simulation(n, lockstep=False, telemetry_hz=hz, connect=f"tcp/127.0.0.1:{port}", seed=5)
+    bridge = getattr(args, "bridge", "site")
+    sim = Simulation(n, lockstep=False, telemetry_hz=hz, connect=f"tcp/127.0.0.1:{port}", seed=5, bridge=bridge)
     fleet = stamps = page = None
     try:
         fleet = Fleet(sim.ground_session())
@@ -254,7 +260,7 @@ def run(args) -> dict:
         lat = sorted(stamps.lat_us)
         rates = [stamps.counts.get(v, 0) / flown["window_s"] for v in sim.ids]
         return {
-            "vehicles": n, "hosts": 1, "telemetry_hz": hz,
+            "vehicles": n, "hosts": 1, "telemetry_hz": hz, "bridge": bridge,
             "loss": flown["lost"] / (flown["rx"] + flown["lost"]) if flown["rx"] else None,
             "latency_ms": {"p50": _pct(lat, 0.5) / 1e3 if lat else None,
                            "p99": _pct(lat, 0.99) / 1e3 if lat else None,

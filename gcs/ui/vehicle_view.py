@@ -19,6 +19,8 @@ def covariance_ellipsoid(cov: np.ndarray, sigmas: float = 2.0):
     """(scale (3,), wxyz) of the ellipsoid x^T cov^-1 x = sigmas^2 as a scaled and
     rotated unit sphere. Eigenvectors form a right-handed rotation."""
     cov = 0.5 * (np.asarray(cov, float) + np.asarray(cov, float).T)
+    if not np.any(cov - np.diag(np.diag(cov))):  # axis-aligned (the EKF's position variances)
+        return sigmas * np.sqrt(np.clip(np.diag(cov), 1e-12, None)), np.array([1.0, 0.0, 0.0, 0.0])
     w, v = np.linalg.eigh(cov)
     if np.linalg.det(v) < 0:
         v[:, 0] = -v[:, 0]
@@ -41,6 +43,7 @@ class VehicleView:
         self.trail = deque(maxlen=TRAIL_POINTS)
         self._trail_handle = None
         self._updates = 0
+        self._sent: dict[tuple[str, str], object] = {}  # (node, property) -> the value last set
 
     def update(self, estimate_pos, estimate_q, cov=None, truth_pos=None, truth_q=None) -> None:
         """Move the markers (called at the telemetry rate), all in one message batch
@@ -49,21 +52,29 @@ class VehicleView:
         with self.server.atomic():
             self._update(estimate_pos, estimate_q, cov, truth_pos, truth_q)
 
+    def _set(self, node: str, prop: str, value) -> None:
+        """handle `node`'s property set to value, unless that is the value last set (a
+        viser setter costs ~50 us even when it then finds nothing changed: a page of 10
+        vehicles at 40 Hz sets ~2500 a second)."""
+        if self._sent.get((node, prop)) != value:
+            setattr(getattr(self, node), prop, value)
+            self._sent[(node, prop)] = value
+
     def _update(self, estimate_pos, estimate_q, cov, truth_pos, truth_q) -> None:
         p = np.asarray(estimate_pos, float)
-        self.estimate.position = tuple(p)
-        self.estimate.wxyz = tuple(np.asarray(estimate_q, float))
+        self._set("estimate", "position", tuple(p.tolist()))
+        self._set("estimate", "wxyz", tuple(np.asarray(estimate_q, float).tolist()))
         if truth_pos is not None:
-            self.truth.visible = True
-            self.truth.position = tuple(np.asarray(truth_pos, float))
+            self._set("truth", "visible", True)
+            self._set("truth", "position", tuple(np.asarray(truth_pos, float).tolist()))
             if truth_q is not None:
-                self.truth.wxyz = tuple(np.asarray(truth_q, float))
+                self._set("truth", "wxyz", tuple(np.asarray(truth_q, float).tolist()))
         if cov is not None and np.all(np.isfinite(cov)):
             scale, wxyz = covariance_ellipsoid(cov)
-            self.ellipsoid.visible = True
-            self.ellipsoid.position = tuple(p)
-            self.ellipsoid.wxyz = tuple(wxyz)
-            self.ellipsoid.scale = tuple(scale)
+            self._set("ellipsoid", "visible", True)
+            self._set("ellipsoid", "position", tuple(p.tolist()))
+            self._set("ellipsoid", "wxyz", tuple(np.asarray(wxyz, float).tolist()))
+            self._set("ellipsoid", "scale", tuple(np.asarray(scale, float).tolist()))
         if not self.trail or np.linalg.norm(p - self.trail[-1]) > 0.01:
             self.trail.append(p)
         self._updates += 1

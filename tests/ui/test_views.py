@@ -24,6 +24,12 @@ def test_covariance_ellipsoid_reproduces_the_covariance():
         scale, wxyz = covariance_ellipsoid(cov, sigmas=2.0)
         R = quat_to_matrix(wxyz)
         np.testing.assert_allclose(R @ np.diag((scale / 2) ** 2) @ R.T, cov, atol=1e-12)
+    # the EKF's position variances (a diagonal covariance, the page's case): axis-aligned
+    cov = np.diag([1e-4, 4e-4, 9e-4])
+    scale, wxyz = covariance_ellipsoid(cov, sigmas=2.0)
+    R = quat_to_matrix(wxyz)
+    np.testing.assert_allclose(R @ np.diag((scale / 2) ** 2) @ R.T, cov, atol=1e-15)
+    np.testing.assert_allclose(scale, [0.02, 0.04, 0.06])
 
 
 def test_job_table_lists_jobs_with_order():

@@ -31,6 +31,11 @@ started in sync, and land.
                   consumer waits up to 30 s for the window's last frame of each
                   vehicle: a frame later than that counts as lost);
                   min and mean over the vehicles
+    cpu_cores     where the CPU went in the flight window (/proc): CPU seconds per
+                  second of the SITL processes, the bridge processes, the router, the
+                  page's consumer and the ground (this process), in all and per vehicle
+                  (the SITLs' per_vehicle at N vehicles against 1: "10 vehicles should not
+                  be slower per vehicle-second than 1")
 
 A wall-clock figure on a shared machine: a benchmark, not a test."""
 
@@ -178,7 +183,43 @@ def _line(duration: float = 4.0):
     return Trajectory([duration], c)
 
 
-def _fly(sim, fleet, stamps, page=None) -> dict:
+def _cpu_s(pid: int) -> float | None:
+    """CPU seconds (user + system, every thread) process `pid` has used (Linux /proc)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+class _Cpu:
+    """Where the CPU went during the flight window: seconds per second of the window of
+    each kind of process (SITL processes, bridge processes, the router, the page's
+    consumer, the ground: this process, with the stamping subscriber)."""
+
+    def __init__(self, sim, router, page):
+        self.pids = {"sitl": [s.proc.pid for s in sim.sitls],
+                     "bridges": sorted({b.proc.pid for b in sim.bridges}),
+                     "router": [router.pid], "page": [page.proc.pid] if page is not None else [],
+                     "ground": [os.getpid()]}
+        self.t0, self.c0 = time.monotonic(), self._read()
+
+    def _read(self) -> dict:
+        return {k: [_cpu_s(p) for p in pids] for k, pids in self.pids.items()}
+
+    def figures(self, n: int) -> dict:
+        """{kind: {"cores": CPU s per s, "per_vehicle": that over n vehicles}}."""
+        dt, c1 = time.monotonic() - self.t0, self._read()
+        out = {}
+        for k in self.pids:
+            used = [b - a for a, b in zip(self.c0[k], c1[k]) if a is not None and b is not None]
+            if used:
+                out[k] = {"cores": round(sum(used) / dt, 4), "per_vehicle": round(sum(used) / dt / n, 4)}
+        return out
+
+
+def _fly(sim, fleet, stamps, page=None, cpu=None) -> dict:
     """Take off, start in sync, fly, land (gcs.flight's sequence); telemetry stamped
     from the synchronised start to the end of the line."""
     import numpy as np
@@ -199,6 +240,7 @@ def _fly(sim, fleet, stamps, page=None) -> dict:
         page.mark("start")
     stamps.on = True
     t_flight = time.monotonic()
+    cpu0 = cpu() if cpu is not None else None
     try:
         sync = fleet.sync_start(ids, clock, upload_ids={v: uploads[v].upload_id for v in ids})
         clock.wait(max(0.0, (sync["t_ground_us"] - clock.now_us()) / 1e6) + plan.trajectory.duration)
@@ -207,6 +249,7 @@ def _fly(sim, fleet, stamps, page=None) -> dict:
         clock.wait(plan.trajectory.duration)  # telemetry of the hover instead
     stamps.on = False
     window = time.monotonic() - t_flight
+    used = cpu0.figures(len(ids)) if cpu0 is not None else None
     if page is not None:
         page.mark("window")  # the drawn counts' end; "end" (figures) names the window's last frames
     lost = sum(vs[v].lost - lost0[v] for v in ids)
@@ -219,10 +262,10 @@ def _fly(sim, fleet, stamps, page=None) -> dict:
         pass
     if "error" in sync:
         return {"lost": lost, "rx": rx, "window_s": window, "skew_ms": None, "reschedules": None,
-                "sync_error": sync["error"]}
+                "sync_error": sync["error"], "cpu": used}
     inst = [sim.sitls[i].vehicle_to_monotonic_us(sync["starts"][v]) for i, v in enumerate(ids)]
     return {"lost": lost, "rx": rx, "window_s": window, "skew_ms": (max(inst) - min(inst)) / 1e3,
-            "reschedules": sync["reschedules"], "sync_error": None}
+            "reschedules": sync["reschedules"], "sync_error": None, "cpu": used}
 
 
 def _pct(xs, q: float):
@@ -256,7 +299,7 @@ def run(args) -> dict:
         stamp_session = transport.open_session(connect=[sim.endpoint], routed=True)
         stamps = _Stamps(stamp_session, sim.sitls)
         page = None if getattr(args, "no_ui", False) else _PageFeed(sim.endpoint, sim.ids)
-        flown = _fly(sim, fleet, stamps, page)
+        flown = _fly(sim, fleet, stamps, page, cpu=lambda: _Cpu(sim, router, page))
         lat = sorted(stamps.lat_us)
         rates = [stamps.counts.get(v, 0) / flown["window_s"] for v in sim.ids]
         return {
@@ -268,6 +311,7 @@ def run(args) -> dict:
             "start_skew_ms": flown["skew_ms"], "ui_frames_per_s": page.figures(stamps.seen, flown["window_s"]) if page else None,
             "odometry_hz_min": min(rates), "frames_rx": flown["rx"], "frames_lost": flown["lost"],
             "sync_reschedules": flown["reschedules"], "sync_error": flown["sync_error"],
+            "cpu_cores": flown["cpu"],
             "window_s": flown["window_s"], "load_average_1min": [load0, os.getloadavg()[0]],
             "notes": {"hosts": "one machine: router, bridges, SITLs and ground in the root network namespace "
                       "(tests/test_netns.py runs the namespaces)",

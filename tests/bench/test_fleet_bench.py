@@ -23,6 +23,9 @@ def test_bench_fleet_runs_and_hears_every_vehicle(bridge, ui):
     assert r["odometry_hz_min"] > 5.0  # each vehicle's estimate stamped during the flight
     if r["sync_error"] is None:
         assert r["start_skew_ms"] is not None and r["start_skew_ms"] >= 0
+    cpu = r["cpu_cores"]  # /proc: every kind of process used some CPU in the window
+    assert {"sitl", "bridges", "router", "ground"} <= set(cpu) and all(c["cores"] > 0 for c in cpu.values())
+    assert ("page" in cpu) == ui
     if ui:
         page = r["ui_frames_per_s"]
         assert page["vehicles"] == 2 and page["received"]["min"] > 5.0

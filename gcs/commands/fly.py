@@ -35,7 +35,7 @@ def run(args) -> int:
 
     r = fly(args.file, vehicles=args.vehicles, sensors=args.sensors, lockstep=args.lockstep,
             loss=args.loss, log=log, key_file=args.key_file, params=args.params, seed=args.seed,
-            crazyflies=args.crazyflie, connect=args.connect,
+            crazyflies=args.crazyflie, connect=args.connect, bridge=args.bridge,
             **{k: v for k, v in (("rotor_model", args.rotor_model), ("controller", args.controller))
                if v is not None})
     r = _clean(r)
@@ -96,5 +96,8 @@ def register(sub) -> None:
     p.add_argument("--connect", metavar="ENDPOINT", default=None,
                    help="a Zenoh router (gcs router, tcp/ADDR:PORT): the ground and the vehicles' bridges "
                    "connect to it instead of the ground listening on loopback")
+    p.add_argument("--bridge", choices=("vehicle", "site"), default="vehicle",
+                   help="the SITL vehicles' bridges: a process each (default), or one process for all "
+                   "(site: one Zenoh session, one receive loop)")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(func=run)

@@ -185,8 +185,8 @@ def _anchors(args):
 
 
 def _start_vehicles(args, state):
-    """SITL vehicles (wall clock) with their bridges, and the fleet on a Zenoh session
-    listening on loopback."""
+    """SITL vehicles (wall clock) with their bridges (one site process for all: one Zenoh
+    session, one receive loop), and the fleet on a Zenoh session listening on loopback."""
     import numpy as np
 
     from gcs.fleet import Fleet
@@ -197,7 +197,7 @@ def _start_vehicles(args, state):
     start = np.asarray(state.doc["start"], float)
     homes = [tuple(start + [float(i), 0.0, 0.0]) for i in range(args.vehicles)]
     sim = Simulation(args.vehicles, sensors=args.sensors, params=args.params, lockstep=False, homes=homes,
-                     connect=getattr(args, "connect", None))
+                     connect=getattr(args, "connect", None), bridge="site")
     fleet = Fleet(sim.ground_session())
     fleet.own_session = True  # closed with the fleet
     try:

@@ -102,9 +102,12 @@ def _read_ready(proc: subprocess.Popen, what: str, timeout: float = 10.0) -> dic
                     return fields
         if proc.poll() is not None:
             break
-    err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
+    # killed first: reading the stderr of a process still running (one too slow to say
+    # READY on a starved machine) would wait for it forever
     proc.kill()
-    raise RuntimeError(f"{what} did not start: {err.strip()[-500:]}")
+    proc.wait()
+    err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
+    raise RuntimeError(f"{what} did not start within {timeout:g} s: {err.strip()[-500:]}")
 
 
 class _Console(threading.Thread):

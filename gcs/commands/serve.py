@@ -203,8 +203,8 @@ def vehicle_homes(doc: dict, n: int) -> list[tuple]:
 
 
 def _start_vehicles(args, state):
-    """SITL vehicles (wall clock) with their bridges, and the fleet on a Zenoh session
-    listening on loopback."""
+    """SITL vehicles (wall clock) with their bridges (one site process for all: one Zenoh
+    session, one receive loop), and the fleet on a Zenoh session listening on loopback."""
     import numpy as np
 
     from gcs.fleet import Fleet
@@ -214,7 +214,7 @@ def _start_vehicles(args, state):
         raise InputError(f"--sensors: {args.sensors!r} is not one of {', '.join(SENSORS)}")
     homes = vehicle_homes(state.doc, args.vehicles)
     sim = Simulation(args.vehicles, sensors=args.sensors, params=args.params, lockstep=False, homes=homes,
-                     connect=getattr(args, "connect", None))
+                     connect=getattr(args, "connect", None), bridge="site")
     fleet = Fleet(sim.ground_session())
     fleet.own_session = True  # closed with the fleet
     try:

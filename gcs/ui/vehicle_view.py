@@ -8,10 +8,13 @@ from collections import deque
 
 import numpy as np
 
+from viser import _messages
+
 from gcs.model.rotation import matrix_to_quat
 from gcs.ui.vehicle_marker import add_vehicle_marker
 
 TRAIL_POINTS = 400
+RESOLUTION = {"position": 5e-4, "wxyz": 1e-4, "scale": 5e-4}  # what a draw can show (m, -, m)
 VEHICLE_COLORS = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (230, 159, 0)]
 
 
@@ -26,6 +29,22 @@ def covariance_ellipsoid(cov: np.ndarray, sigmas: float = 2.0):
         v[:, 0] = -v[:, 0]
     scale = sigmas * np.sqrt(np.clip(w, 1e-12, None))
     return scale, matrix_to_quat(v)
+
+
+def set_pose(handle, prop: str, value: tuple) -> None:
+    """handle.position or handle.wxyz = value, as viser's setter does it (the node's
+    stored pose, then a SetPositionMessage/SetOrientationMessage through the scene's
+    queue), without its cast and np.allclose (~60 us a set; a page of 20 vehicles sets
+    ~5000 a second). viser 1.x internals: when they are not there, the public setter."""
+    impl = getattr(handle, "_impl", None)
+    make = {"position": getattr(_messages, "SetPositionMessage", None),
+            "wxyz": getattr(_messages, "SetOrientationMessage", None)}[prop]
+    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
+    if make is None or queue is None or getattr(impl, "removed", True):
+        setattr(handle, prop, value)  # viser's own path (and its error on a removed node)
+        return
+    getattr(impl, prop)[:] = value
+    queue(make(impl.name, value))
 
 
 class VehicleView:
@@ -44,6 +63,8 @@ class VehicleView:
         self._trail_handle = None
         self._updates = 0
         self._sent: dict[tuple[str, str], object] = {}  # (node, property) -> the value last set
+        self._trail_sent = 0  # trail points appended when the trail was last sent
+        self._trail_appended = 0
 
     def update(self, estimate_pos, estimate_q, cov=None, truth_pos=None, truth_q=None) -> None:
         """Move the markers (called at the telemetry rate), all in one message batch
@@ -53,12 +74,19 @@ class VehicleView:
             self._update(estimate_pos, estimate_q, cov, truth_pos, truth_q)
 
     def _set(self, node: str, prop: str, value) -> None:
-        """handle `node`'s property set to value, unless that is the value last set (a
-        viser setter costs ~50 us even when it then finds nothing changed: a page of 10
-        vehicles at 40 Hz sets ~2500 a second)."""
-        if self._sent.get((node, prop)) != value:
+        """handle `node`'s property set to value rounded to what a draw shows
+        (RESOLUTION), unless that is the value last set (a viser setter costs ~50 us even
+        when it then finds nothing changed)."""
+        if prop in RESOLUTION:
+            r = RESOLUTION[prop]
+            value = tuple(round(float(x) / r) * r for x in value)
+        if self._sent.get((node, prop)) == value:
+            return
+        if prop in ("position", "wxyz"):
+            set_pose(getattr(self, node), prop, value)
+        else:
             setattr(getattr(self, node), prop, value)
-            self._sent[(node, prop)] = value
+        self._sent[(node, prop)] = value
 
     def _update(self, estimate_pos, estimate_q, cov, truth_pos, truth_q) -> None:
         p = np.asarray(estimate_pos, float)
@@ -77,14 +105,22 @@ class VehicleView:
             self._set("ellipsoid", "scale", tuple(np.asarray(scale, float).tolist()))
         if not self.trail or np.linalg.norm(p - self.trail[-1]) > 0.01:
             self.trail.append(p)
+            self._trail_appended += 1
         self._updates += 1
-        if self._updates % 5 == 0 and len(self.trail) > 1:  # the trail at a fifth of the rate
-            pts = np.array(self.trail)
-            self._trail_handle = self.server.scene.add_line_segments(
-                f"{self.name}/trail", np.stack([pts[:-1], pts[1:]], 1), colors=self.color, thickness=0.006)
+        if self._updates % 5 == 0 and len(self.trail) > 1 and self._trail_appended != self._trail_sent:
+            # the trail at a fifth of the rate, when it has grown
+            self._trail_sent = self._trail_appended
+            pts = np.array(self.trail, np.float32)
+            segments = np.stack([pts[:-1], pts[1:]], 1)
+            if self._trail_handle is None:
+                self._trail_handle = self.server.scene.add_line_segments(
+                    f"{self.name}/trail", segments, colors=self.color, thickness=0.006)
+            else:  # a props update (~0.07 ms), not a new node (~0.6 ms)
+                self._trail_handle.points = segments
 
     def clear_trail(self) -> None:
         self.trail.clear()
+        self._trail_sent = self._trail_appended = 0
         if self._trail_handle is not None:
             self._trail_handle.remove()
             self._trail_handle = None

@@ -272,7 +272,10 @@ class SiteBridgeProcess(BridgeProcess):
                  routed: bool = False):
         self.proc, info = _bridge_process(list(vehicle_ids), connect, loss, seed, silence_timeout, lockstep,
                                           netns, routed)
-        ports = dict(kv.split(":") for kv in info["udp_ports"].split(","))
+        if "udp_ports" in info:
+            ports = dict(kv.split(":") for kv in info["udp_ports"].split(","))
+        else:  # a site of one vehicle is the plain bridge (READY udp_port=PORT)
+            ports = {str(vehicle_ids[0]): info["udp_port"]}
         self.links = [SiteLink(self, int(vid), int(ports[str(vid)])) for vid in vehicle_ids]
 
 

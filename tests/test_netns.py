@@ -33,11 +33,13 @@ from pathlib import Path
 
 import pytest
 
+from gcs.netns import Topology, ip as _ip, refused
+
 REPO = Path(__file__).resolve().parents[1]
 PORT = 7447
-TAG = f"g{os.getpid() % 100000}"  # unique names: several runs may share the machine
-NAMESPACES = {"ground": f"{TAG}gnd", "a": f"{TAG}sa", "b": f"{TAG}sb"}
-SUBNET = {"ground": 1, "a": 2, "b": 3}  # 10.214.<n>.1 router side, .2 namespace side
+TOPOLOGY = Topology({"ground": 1, "a": 2, "b": 3})  # 10.214.<n>.1 router side, .2 namespace side
+NAMESPACES = TOPOLOGY.namespaces
+router_ip, veth = TOPOLOGY.router_ip, TOPOLOGY.veth
 SITE_IDS = {"a": [1, 2], "b": [3, 4]}
 # The sites over Zenoh's UDP link: over TCP the router, closing site A's expired
 # session on the black-holed link, stopped forwarding to site B too until the link came
@@ -50,63 +52,18 @@ CUT_AT_S, CUT_FOR_S = 1.0, 2.0
 GLITCH_S = 0.25
 
 
-def router_ip(role: str) -> str:
-    return f"10.214.{SUBNET[role]}.1"
-
-
-def veth(role: str) -> tuple[str, str]:
-    return f"{TAG}{role}r", f"{TAG}{role}n"  # root end, namespace end (<= 15 chars)
-
-
-def _ip(*args, netns: str | None = None, check: bool = True):
-    cmd = (["ip", "netns", "exec", netns] if netns else []) + ["ip", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, check=check, timeout=20)
-
-
-def _netns_refused() -> str | None:
-    """Why network namespaces cannot be made here, or None."""
-    probe = f"{TAG}probe"
-    try:
-        r = subprocess.run(["ip", "netns", "add", probe], capture_output=True, text=True, timeout=20)
-    except FileNotFoundError:
-        return "`ip` (iproute2) is not installed"
-    if r.returncode != 0:
-        return f"`ip netns add` is not permitted: {r.stderr.strip()}"
-    subprocess.run(["ip", "netns", "del", probe], capture_output=True, timeout=20)
-    return None
-
-
-def _make_topology() -> None:
-    for role, ns in NAMESPACES.items():
-        root_end, ns_end = veth(role)
-        _ip("netns", "add", ns)
-        _ip("link", "add", root_end, "type", "veth", "peer", "name", ns_end)
-        _ip("link", "set", ns_end, "netns", ns)
-        _ip("addr", "add", f"{router_ip(role)}/24", "dev", root_end)
-        _ip("link", "set", root_end, "up")
-        _ip("addr", "add", f"10.214.{SUBNET[role]}.2/24", "dev", ns_end, netns=ns)
-        _ip("link", "set", ns_end, "up", netns=ns)
-        _ip("link", "set", "lo", "up", netns=ns)
-
-
-def _remove_topology() -> None:
-    for role, ns in NAMESPACES.items():
-        _ip("link", "del", veth(role)[0], check=False)  # takes its peer with it
-        _ip("netns", "del", ns, check=False)
-
-
 @pytest.fixture
 def topology():
-    why = _netns_refused()
+    why = refused(TOPOLOGY.tag)
     if why is not None:
         if os.environ.get("GCS_REQUIRE_NETNS") == "1":
             pytest.fail(f"GCS_REQUIRE_NETNS=1 but {why}")
         pytest.skip(why)
     try:
-        _make_topology()
+        TOPOLOGY.make()
         yield NAMESPACES
     finally:
-        _remove_topology()
+        TOPOLOGY.remove()
 
 
 def _env() -> dict:

@@ -1,9 +1,11 @@
 """A fleet through a router (issue 14): N wall-clock SITL vehicles (default 20) at
 50 Hz telemetry, their bridges in one process (--bridge site, the default: one Zenoh
 session; --bridge vehicle: a process each), connected to `gcs router` (zenoh-python in router
-mode, a process of its own on tcp/127.0.0.1, this machine's root network namespace: one
-host), and the ground a client of the router. The vehicles take off, fly a 4 s line
-started in sync, and land.
+mode, a process of its own on tcp/127.0.0.1, this machine's root network namespace),
+and the ground a client of the router. With --hosts H > 1 the vehicles are split among H
+vehicle-site network namespaces (gcs.netns: each its SITLs and site bridge, joined to the
+router by a veth pair; needs root and iproute2), the router, the ground and the page in
+the root namespace. The vehicles take off, fly a 4 s line started in sync, and land.
 
     loss          telemetry frames lost, from the MAVLink sequence numbers of each
                   sender (gcs.fleet link statistics), over everything received
@@ -54,6 +56,12 @@ TARGETS = {"vehicles": 20, "loss": 0.0, "latency_p99_ms": 5.0, "start_skew_ms": 
            "ui_frames_per_s": {"vehicles": 10, "received": 50.0, "lost": 0}}
 
 
+HOSTS_NOTE = {False: "one network namespace: router, bridges, SITLs and ground on loopback",
+              True: "vehicle-site network namespaces on this machine (gcs.netns), each with its SITLs and "
+                    "site bridge, joined to the router (root namespace, with the ground and the page) over "
+                    "veth pairs over tcp"}
+
+
 def add_arguments(p) -> None:
     p.add_argument("--vehicles", type=int, default=20, help="SITL vehicles (default 20, at most 50)")
     p.add_argument("--telemetry-hz", type=float, default=50.0, help="telemetry rate of each vehicle (default 50)")
@@ -61,16 +69,21 @@ def add_arguments(p) -> None:
                    help="site (default): one bridge process for all the vehicles (gcs.link.bridge.Site: one "
                    "Zenoh session, one receive loop, as one radio serves several Crazyflies); vehicle: a "
                    "bridge process, and Zenoh session, per vehicle")
+    p.add_argument("--hosts", type=int, default=1,
+                   help="1 (default): one network namespace; 2..4: the vehicles split among that many "
+                   "vehicle-site namespaces joined through the router over veth pairs (root and iproute2)")
     p.add_argument("--no-ui", action="store_true",
                    help="leave the page's telemetry consumer out (ui_frames_per_s null): the link figures without its CPU")
 
 
-def _start_router(port: int):
+def _start_router(port: int, more=()):
+    """gcs router on tcp/127.0.0.1:port and the endpoints `more` (the sites' veth ends)."""
     from gcs.sitl import REPO, _read_ready
 
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-    proc = subprocess.Popen([sys.executable, "-m", "gcs.commands.router", "--listen", f"tcp/127.0.0.1:{port}"],
+    listen = [a for e in (f"tcp/127.0.0.1:{port}", *more) for a in ("--listen", e)]
+    proc = subprocess.Popen([sys.executable, "-m", "gcs.commands.router", *listen],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     _read_ready(proc, "router", timeout=20.0)
     return proc
@@ -170,6 +183,81 @@ class _Stamps:
 
     def close(self) -> None:
         self.sub.undeclare()
+
+
+class _Sites:
+    """Simulations in vehicle-site namespaces, seen by the bench as one (ids, SITL
+    processes and bridges in one order; the ground a client of the router on loopback)."""
+
+    def __init__(self, sims, endpoint: str):
+        self.sims = sims
+        self.endpoint = endpoint
+        self.ids = [v for s in sims for v in s.ids]
+        self.clock = None
+
+    @property
+    def sitls(self):
+        return [p for s in self.sims for p in s.sitls]
+
+    @property
+    def bridges(self):
+        return [b for s in self.sims for b in s.bridges]
+
+    def start(self) -> "_Sites":
+        for s in self.sims:
+            s.start()
+        return self
+
+    def ground_session(self):
+        from gcs.link import transport
+
+        return transport.open_session(connect=[self.endpoint], routed=True)
+
+    def attach(self, fleet, timeout: float = 30.0):
+        """As Simulation.attach in wall-clock mode, for the vehicles of every site."""
+        from gcs.clocks import WallClock
+
+        fleet.wait_for(self.ids, timeout=timeout)
+        self.clock = WallClock()
+        fleet.attach_clock(self.clock)
+        return self.clock
+
+    def stop(self) -> None:
+        for s in self.sims:
+            s.stop()
+
+
+def _simulation(n: int, hz: float, port: int, bridge: str, topo):
+    """The vehicles: in this namespace (topo None), or split among topo's sites, each
+    site's bridge a client of the router at its veth end; vehicle v at (v - 1, 0, 0)."""
+    from gcs.sitl import Simulation
+
+    if topo is None:
+        return Simulation(n, lockstep=False, telemetry_hz=hz, connect=f"tcp/127.0.0.1:{port}", seed=5, bridge=bridge)
+    roles = list(topo.roles)
+    split = [[v for v in range(1, n + 1) if (v - 1) * len(roles) // n == k] for k in range(len(roles))]
+    sims = [Simulation(len(ids), lockstep=False, telemetry_hz=hz, ids=ids, homes=[(v - 1.0, 0.0, 0.0) for v in ids],
+                       connect=f"tcp/{topo.router_ip(role)}:{port}", netns=topo.namespaces[role], seed=5 + k,
+                       bridge=bridge)
+            for k, (role, ids) in enumerate(zip(roles, split))]
+    return _Sites(sims, f"tcp/127.0.0.1:{port}")
+
+
+def _topology(hosts: int, n: int):
+    """None for one host, else the made gcs.netns.Topology of `hosts` sites (InputError
+    where namespaces cannot be made)."""
+    from gcs.errors import InputError
+    from gcs.netns import Topology, refused
+
+    if not 1 <= hosts <= min(4, n):
+        raise InputError(f"--hosts: 1..{min(4, n)} (at most 4, and not more than --vehicles)")
+    if hosts == 1:
+        return None
+    topo = Topology({f"s{k}": k for k in range(1, hosts + 1)}, net=215)
+    why = refused(topo.tag)
+    if why is not None:
+        raise InputError(f"--hosts {hosts}: {why}")
+    return topo.make()
 
 
 def _line(duration: float = 4.0):
@@ -276,7 +364,6 @@ def run(args) -> dict:
     from gcs.errors import InputError
     from gcs.fleet import Fleet
     from gcs.link import transport
-    from gcs.sitl import Simulation
 
     n = int(getattr(args, "vehicles", 20))
     hz = float(getattr(args, "telemetry_hz", 50.0))
@@ -286,11 +373,13 @@ def run(args) -> dict:
         raise InputError("--telemetry-hz: 1..200")
     load0 = os.getloadavg()[0]  # the machine's other work, quoted beside the figures
     port = transport.free_port()
-    router = _start_router(port)
-    bridge = getattr(args, "bridge", "site")
-    sim = Simulation(n, lockstep=False, telemetry_hz=hz, connect=f"tcp/127.0.0.1:{port}", seed=5, bridge=bridge)
-    fleet = stamps = page = None
+    hosts = int(getattr(args, "hosts", 1))
+    topo = _topology(hosts, n)
+    fleet = stamps = page = sim = router = None
     try:
+        router = _start_router(port, [f"tcp/{topo.router_ip(r)}:{port}" for r in topo.roles] if topo else ())
+        bridge = getattr(args, "bridge", "site")
+        sim = _simulation(n, hz, port, bridge, topo)
         fleet = Fleet(sim.ground_session())
         fleet.own_session = True
         sim.start()
@@ -303,7 +392,7 @@ def run(args) -> dict:
         lat = sorted(stamps.lat_us)
         rates = [stamps.counts.get(v, 0) / flown["window_s"] for v in sim.ids]
         return {
-            "vehicles": n, "hosts": 1, "telemetry_hz": hz, "bridge": bridge,
+            "vehicles": n, "hosts": hosts, "telemetry_hz": hz, "bridge": bridge,
             "loss": flown["lost"] / (flown["rx"] + flown["lost"]) if flown["rx"] else None,
             "latency_ms": {"p50": _pct(lat, 0.5) / 1e3 if lat else None,
                            "p99": _pct(lat, 0.99) / 1e3 if lat else None,
@@ -313,8 +402,7 @@ def run(args) -> dict:
             "sync_reschedules": flown["reschedules"], "sync_error": flown["sync_error"],
             "cpu_cores": flown["cpu"],
             "window_s": flown["window_s"], "load_average_1min": [load0, os.getloadavg()[0]],
-            "notes": {"hosts": "one machine: router, bridges, SITLs and ground in the root network namespace "
-                      "(tests/test_netns.py runs the namespaces)",
+            "notes": {"hosts": HOSTS_NOTE[hosts > 1],
                       "ui_frames_per_s": "the page's telemetry consumer (python -m gcs.ui.telemetry_feed, a process "
                       "of its own on the router) drawing scene updates at the page's rate on a viser server "
                       "without a browser (gcs bench ui: the browser)"},
@@ -328,6 +416,10 @@ def run(args) -> dict:
             stamp_session.close()
         if fleet is not None:
             fleet.close()
-        sim.stop()
-        router.terminate()
-        router.wait(5)
+        if sim is not None:
+            sim.stop()
+        if router is not None:
+            router.terminate()
+            router.wait(5)
+        if topo is not None:
+            topo.remove()

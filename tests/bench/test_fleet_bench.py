@@ -31,3 +31,33 @@ def test_bench_fleet_runs_and_hears_every_vehicle(bridge, ui):
         assert page["vehicles"] == 2 and page["received"]["min"] > 5.0
     else:
         assert r["ui_frames_per_s"] is None
+
+
+def test_bench_fleet_across_two_site_namespaces():
+    """--hosts 2: the vehicles in two vehicle-site namespaces (gcs.netns), the router,
+    ground and page in this one; skipped where namespaces cannot be made (mandatory with
+    GCS_REQUIRE_NETNS=1, as .ci/run sets)."""
+    import os
+    import subprocess
+
+    from gcs.netns import refused
+
+    why = refused(f"b{os.getpid() % 100000}")
+    if why is not None:
+        if os.environ.get("GCS_REQUIRE_NETNS") == "1":
+            pytest.fail(f"GCS_REQUIRE_NETNS=1 but {why}")
+        pytest.skip(why)
+    before = set(subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split())
+    r = fleet.run(argparse.Namespace(vehicles=2, telemetry_hz=50.0, bridge="site", no_ui=True, hosts=2))
+    assert r["hosts"] == 2 and "namespaces" in r["notes"]["hosts"]
+    assert r["odometry_hz_min"] > 5.0  # both sites' vehicles heard through the router
+    assert r["latency_ms"]["samples"] > 0 and r["cpu_cores"]["sitl"]["cores"] > 0
+    after = set(subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split())
+    assert after <= before  # the sites' namespaces are gone
+
+
+def test_bench_fleet_refuses_more_hosts_than_vehicles():
+    from gcs.errors import InputError
+
+    with pytest.raises(InputError, match="--hosts"):
+        fleet.run(argparse.Namespace(vehicles=2, telemetry_hz=50.0, bridge="site", no_ui=True, hosts=3))

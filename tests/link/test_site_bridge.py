@@ -41,6 +41,13 @@ def test_a_site_flies_the_same_lockstep_flight_log_as_a_bridge_per_vehicle(tmp_p
         assert b["vehicles"][vid]["final_mode"] == "idle" and b["vehicles"][vid]["home_error_m"] < 0.15
 
 
+def test_a_site_of_one_vehicle_flies():
+    """`gcs serve --vehicles 1` asks for a site of one vehicle (the plain bridge, whose
+    READY line names one port)."""
+    r = fly(hop(), vehicles=1, lockstep=True, seed=3, bridge="site")
+    assert r["vehicles"]["1"]["final_mode"] == "idle" and r["vehicles"]["1"]["home_error_m"] < 0.15
+
+
 def test_a_cut_through_a_site_cuts_that_vehicle_only():
     """Lock-step: vehicle 2's link cut in flight (its bridge in the site drops all but
     the clock, its liveliness token goes); the fleet reports it lost, it hovers and

@@ -16,7 +16,9 @@ reachable again, their telemetry resumes, site B never notices; site A's vehicle
 (link_lost stage 1 of the failsafe, once the silence passes fc_params link_timeout_us)
 or, when the link was back sooner, finish the trajectory; they land when the ground
 tells them, or on their own if the silence outlasted link_land_timeout_us too; no
-command is applied twice (each commanded mode appears once on every vehicle's console).
+command is applied twice (each commanded mode appears once on every vehicle's console);
+the page (the Fleet tab, beside the ground's flight) shows site A's vehicles "link lost"
+with a notice, then back, and site B's never.
 
 Addresses: 10.214.0.0/16, only inside the namespaces made here (deleted in a finally).
 Skipped where `ip netns` is not permitted; mandatory with GCS_REQUIRE_NETNS=1.
@@ -165,6 +167,12 @@ def _check(result: dict, sims) -> None:
         assert names[-1] == "idle", names
     for vid in (1, 2, 3, 4):
         assert result["final_mode"][str(vid)] == "idle" and result["landed"][str(vid)], result
+    page = result["page"]  # the Fleet tab showed the cut site's vehicles lost, and only them
+    for vid in SITE_IDS["a"]:
+        assert page["lost_shown"][str(vid)] and f"Vehicle {vid}: link lost" in page["notices"], page
+        assert "link lost" not in page["rows"][str(vid)], page  # and back once the link was
+    for vid in SITE_IDS["b"]:  # (a router glitch the fleet reported would show too)
+        assert not page["lost_shown"][str(vid)] or any(k == "lost" for v, k, _ in events if v == vid), page
 
 
 def _longest_loss(events, vid: int) -> float:
@@ -181,6 +189,46 @@ def _longest_loss(events, vid: int) -> float:
 
 
 # ---- the ground, in its own namespace ----
+
+class _PageWatch:
+    """The Fleet tab (FleetPanel on a viser server of its own in the ground namespace, no
+    browser) beside the flight, and what its rows said: the texts each vehicle's row
+    showed (sampled at 20 Hz by a thread of its own: it only looks) and the notices."""
+
+    def __init__(self, fleet, ids, clock):
+        import threading
+
+        import rich
+        import viser
+
+        from gcs.ui.fleet_panel import FleetPanel
+
+        rich.reconfigure(stderr=True)  # stdout carries STARTED and the result only
+        self.server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        self.panel = FleetPanel(self.server, fleet, None, dict(zip(ids, _homes())), clock)
+        self.lost_shown = {vid: False for vid in ids}
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._watch, daemon=True)
+        self.thread.start()
+
+    def _watch(self) -> None:
+        while not self.stop.wait(0.05):
+            for vid, row in list(self.panel.rows.items()):
+                if "link lost" in row.status.content:
+                    self.lost_shown[vid] = True
+
+    def result(self) -> dict:
+        self.stop.set()
+        self.thread.join(5)
+        rows = {str(v): r.status.content for v, r in self.panel.rows.items()}
+        return {"lost_shown": {str(v): x for v, x in self.lost_shown.items()}, "rows": rows,
+                "notices": [t for t, _ in self.panel.notices]}
+
+    def close(self) -> None:
+        self.stop.set()
+        self.panel.close()
+        self.server.stop()
+
 
 def _trajectory():
     """A 5 s straight line at 0.6 m height, 1 m along y (each vehicle from its home)."""
@@ -219,10 +267,12 @@ def _ground(endpoint: str) -> int:
     ids = SITE_IDS["a"] + SITE_IDS["b"]
     fleet = Fleet(transport.open_session(connect=[endpoint], routed=True))
     fleet.own_session = True
+    page = None
     try:
         fleet.wait_for(ids, timeout=60)
         clock = WallClock()
         fleet.attach_clock(clock)
+        page = _PageWatch(fleet, ids, clock)
         fleet.start_heartbeats(HEARTBEAT_PERIOD_S, ids)
         plan = plan_flight(_trajectory(), np.zeros(3), len(ids))
         vs = {vid: fleet.vehicle(vid) for vid in ids}
@@ -252,8 +302,11 @@ def _ground(endpoint: str) -> int:
                           "final_mode": {str(v): vs[v].mode for v in ids},
                           "telemetry_gap": gaps,
                           "landed": {str(v): bool(vs[v].custom.get("landed")) for v in ids},
+                          "page": page.result(),
                           "stats": {str(k): v for k, v in fleet.stats().items()}}), flush=True)
     finally:
+        if page is not None:
+            page.close()
         fleet.close()
     return 0
 

@@ -7,25 +7,14 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
 from gcs.fleet import Fleet
 from gcs.flight import fly
 from gcs.sitl import REPO, Simulation
-from gcs.trajectory import Trajectory, hermite_piece
+from tests.test_lockstep_determinism import hop  # the determinism tests' flight
 
 pytestmark = pytest.mark.timeout(300)
-
-
-def hop(duration=1.5):
-    """Rest to rest 0.5 m along x at 0.5 m height, and back."""
-    here = np.zeros((4, 4))
-    here[0] = [0.0, 0.0, 0.5, 0.0]
-    there = here.copy()
-    there[0, 0] = 0.5
-    return Trajectory([duration, duration], np.array([hermite_piece(here, there, duration),
-                                                      hermite_piece(there, here, duration)]))
 
 
 def test_a_site_flies_the_same_lockstep_flight_log_as_a_bridge_per_vehicle(tmp_path):

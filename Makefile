@@ -6,9 +6,9 @@ PY := $(VENV)/bin/python
 GCS := $(VENV)/bin/gcs
 BUILD := build/firmware
 
-.PHONY: setup venv aot firmware run test test-c test-py bench clean
+.PHONY: setup venv aot bytecode firmware run test test-c test-py bench clean
 
-setup: venv aot firmware
+setup: venv aot bytecode firmware
 
 venv: $(VENV)/.installed
 
@@ -21,11 +21,22 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 # numba kernels compiled ahead of time (gcs.kernels): a cold `gcs plan` skips numba
-AOT_SOURCES := gcs/kernels.py gcs/aot.py gcs/planning/tsp_kernels.py gcs/flatness_kernel.py gcs/flatness_flags.py
+AOT_SOURCES := gcs/kernels.py gcs/aot.py gcs/planning/tsp_kernels.py gcs/planning/route_kernels.py \
+  gcs/flatness_kernel.py gcs/flatness_flags.py
 aot: build/.aot-built
 
 build/.aot-built: $(VENV)/.installed $(AOT_SOURCES)
 	$(PY) -m gcs.aot
+	mkdir -p build && touch $@
+
+# the package's bytecode, compiled once: with PYTHONDONTWRITEBYTECODE=1 (set on some
+# machines) every command compiled its ~100 ms of modules again; a source edited since
+# makes Python compile that module as before (the stale .pyc is not used)
+PY_SOURCES := $(shell find gcs -name '*.py')
+bytecode: build/.bytecode
+
+build/.bytecode: $(VENV)/.installed $(PY_SOURCES)
+	$(PY) -m compileall -q gcs >/dev/null
 	mkdir -p build && touch $@
 
 firmware: venv

@@ -20,6 +20,13 @@ OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
 USE_BOUNDARY = True
 P_SECOND_BOUNDARY = 0.3  # boundary kicks that move a second boundary (see tsp.BOUNDARY_KICKS)
 BOUNDARY_DRAWS = 3  # a boundary kick makes the cheapest of this many random boundary moves
+USE_LK3 = True  # sequential 3-opt with reversals (`_try_lk3`), from LK3_MIN_NODES nodes on:
+# at equal time (interleaved, 2-3 seeds per instance, loaded machine) N = 1000: 0.37 % with
+# instead of 0.46 % without; N = 200: 0.049 % with instead of 0.032 % without (0.041 vs 0.019 %
+# with three classes): the move costs more there than it finds (issue 15)
+LK3_MIN_NODES = 500
+LK_BREADTH = 5  # second-step candidates of `_lk_second`
+RENUMBER_MIN = 500  # nodes from which `_ils` renumbers them along a tour: 724 -> 614 ms at N = 1000, same tours (issue 15)
 USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instead of 0.36 % (N = 200)
 
 
@@ -210,14 +217,29 @@ def _thesis_ga(c, cls, pop_size, max_gen, eps_h, eps_d, w_min, seed):
 
 @nb.njit(cache=True)
 def _nearest_of(c, a, cand, m, k, out, start):
-    """The k nodes of cand[:m] nearest to a, written to out[start:], sorted."""
-    d = np.empty(m)
+    """The k nodes of cand[:m] nearest to a, written to out[start:], sorted: insertion
+    into a sorted buffer of k, O(m) when most candidates lose to the k-th (a full
+    argsort per node was 77 ms of a 520 ms solve at N = 1000; issue 15)."""
+    kk = min(k, m)
+    if kk <= 0:
+        return 0
+    d = np.empty(kk)
+    got = 0
     for q in range(m):
-        d[q] = c[a, cand[q]]
-    order = np.argsort(d)
-    for q in range(min(k, m)):
-        out[start + q] = cand[order[q]]
-    return min(k, m)
+        v = cand[q]
+        dv = c[a, v]
+        if got == kk and dv >= d[kk - 1]:
+            continue
+        r = got if got < kk else kk - 1
+        while r > 0 and d[r - 1] > dv:
+            d[r] = d[r - 1]
+            out[start + r] = out[start + r - 1]
+            r -= 1
+        d[r] = dv
+        out[start + r] = v
+        if got < kk:
+            got += 1
+    return kk
 
 
 @nb.njit(cache=True)
@@ -382,6 +404,97 @@ def _rotate_left(t, pos, lo, hi, m):
         t[lo + r] = blk[(r + m) % L]
     for r in range(lo, hi + 1):
         pos[t[r]] = r
+
+
+@nb.njit(cache=True, inline="always")
+def _vpos(pos, v, r_lo, r_hi):
+    """Position of v in the tour with t[r_lo..r_hi] reversed (not applied)."""
+    q = pos[v]
+    return r_lo + r_hi - q if r_lo <= q <= r_hi else q
+
+
+@nb.njit(cache=True, inline="always")
+def _vnode(t, q, r_lo, r_hi):
+    """Node at position q (modulo n) of the tour with t[r_lo..r_hi] reversed."""
+    n = t.shape[0]
+    q = q % n
+    return t[r_lo + r_hi - q] if r_lo <= q <= r_hi else t[q]
+
+
+@nb.njit(cache=True)
+def _lk_second(t, pos, c, cls, nbr, b, dn, g1, r_lo, r_hi, fixed_lo, fixed_hi):
+    """Second step of a sequential 3-opt move (Lin and Kernighan 1973, depth 2): the
+    tour with t[r_lo..r_hi] reversed (the first 2-opt move, which alone does not gain)
+    holds the new edge (b, dn); a second 2-opt move breaks it again, adds (dn, t5) for
+    a neighbour t5 of dn while the partial gain g1 - c(dn, t5) stays positive, and
+    closes with (b, t6), t6 the tour neighbour of t5 on the side that keeps one cycle.
+    Returns (gain of both moves, P, Q: the second reversal t'[P+1..Q]); gain 0: none."""
+    n = t.shape[0]
+    pb, pd = _vpos(pos, b, r_lo, r_hi), _vpos(pos, dn, r_lo, r_hi)
+    d_first = pd == (pb + 1) % n  # b -> dn in the reversed tour, else dn -> b
+    for q in range(min(LK_BREADTH, nbr.shape[1])):
+        t5 = nbr[dn, q]
+        if t5 < 0:
+            break
+        g2 = g1 - c[dn, t5]
+        if g2 <= GAIN_EPS:
+            break
+        p5 = _vpos(pos, t5, r_lo, r_hi)
+        t6 = _vnode(t, p5 - 1 if d_first else p5 + 1, r_lo, r_hi)
+        if t5 == b or t6 == b or t6 == dn:
+            continue
+        gain = g2 + c[t5, t6] - c[b, t6]
+        if gain <= GAIN_EPS:
+            continue
+        # edges (x, succ x) and (y, succ y) broken, x, y at positions P < Q
+        px = pb if d_first else pd
+        py = p5 - 1 if d_first else p5
+        p_lo, p_hi = (px, py) if px < py else (py, px)
+        if p_lo < 0 or p_lo + 1 < fixed_lo or p_hi > fixed_hi or p_lo + 1 >= p_hi:
+            continue
+        if cls[_vnode(t, p_lo + 1, r_lo, r_hi)] != cls[_vnode(t, p_hi, r_lo, r_hi)]:
+            continue
+        return gain, p_lo, p_hi
+    return 0.0, 0, 0
+
+
+@nb.njit(cache=True, inline="always")  # hot
+def _try_lk3(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
+    """Sequential 3-opt move with reversals at node a (the `_try_two_opt` move that
+    alone loses, completed by `_lk_second`): covers the 3-opt reconnections that
+    2-opt, Or-opt and Or-3opt (pure segment insertion) miss. Returns the gain."""
+    n = t.shape[0]
+    i = pos[a]
+    for direction in range(2):
+        if direction == 1 and i - 1 < 0:
+            continue
+        b = t[(i + 1) % n] if direction == 0 else t[i - 1]
+        dab = c[a, b]
+        for q in range(nbr.shape[1]):
+            cc = nbr[a, q]
+            if cc < 0 or c[a, cc] >= dab:
+                break
+            j = pos[cc]
+            if direction == 0:
+                dn = t[(j + 1) % n]
+                p1, p2 = (i, j) if j > i else (j, i)
+            else:
+                dn = t[j - 1] if j > 0 else t[n - 1]
+                p1, p2 = (i - 1, j - 1) if j > i else (j - 1, i - 1)
+            if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[t[p1 + 1]] != cls[t[p2]]:
+                continue
+            g1 = dab - c[a, cc] + c[cc, dn]
+            gain, P, Q = _lk_second(t, pos, c, cls, nbr, b, dn, g1, p1 + 1, p2, fixed_lo, fixed_hi)
+            if gain > GAIN_EPS:
+                u, v = t[p1], t[(p2 + 1) % n]
+                _reverse(t, pos, p1 + 1, p2)
+                x, y = t[P], t[(Q + 1) % n]
+                _reverse(t, pos, P + 1, Q)
+                _touch(ht, min(p1, P) + 1, max(p2, Q))
+                for node in (a, b, cc, dn, u, v, x, y, t[P + 1], t[Q]):
+                    _push(queue, inq, ht, node)
+                return gain
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")  # hot: a call per node costs ~2x
@@ -609,6 +722,7 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
     bits (the queue holds the nodes whose edges changed). Moves never touch positions
     < fixed_lo or > fixed_hi. Returns the total gain."""
     n = t.shape[0]
+    use_lk = USE_LK3 and n >= LK3_MIN_NODES
     total = 0.0
     while ht[0] < ht[1]:
         a = queue[ht[0] % n]
@@ -620,6 +734,8 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
                 g = _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and USE_OR3OPT:
                 g = _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
+            if g == 0.0 and use_lk:
+                g = _try_lk3(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and USE_BOUNDARY:
                 g = _try_boundary(a, t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0:
@@ -837,7 +953,28 @@ def _restore_range(t, pos, src, lo, hi):
 
 
 @nb.njit(cache=True)
-def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0, p_boundary=0.0):
+def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02,
+         restart_after=100, p_bridge=0.0, p_boundary=0.0):
+    """`_ils_core` on the nodes renumbered along the nearest-neighbour tour (node 0
+    stays 0, classes stay sorted): near nodes then have near numbers, so the costs a
+    move reads lie in few cache lines of c (8 MB at N = 1000, beyond the caches)."""
+    n = c.shape[0]
+    if n < RENUMBER_MIN:
+        return _ils_core(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol,
+                         restart_after, p_bridge, p_boundary)
+    perm = _nearest_neighbour_start(c, cls)  # perm[0] = 0; an open route's dummy stays last
+    c2 = np.empty((n, n))
+    for a in range(n):
+        ra = c[perm[a]]
+        for b in range(n):
+            c2[a, b] = ra[perm[b]]
+    t2, best = _ils_core(c2, cls[perm], iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol,
+                         restart_after, p_bridge, p_boundary)
+    return perm[t2], best
+
+
+@nb.njit(cache=True)
+def _ils_core(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0, p_boundary=0.0):
     """Iterated local search: kick (with classes, with probability p_boundary one or
     two forced class-boundary moves; else a double bridge inside a priority
     segment, or with probability 1 - p_bridge a segment swap or reversal), repair,

@@ -229,3 +229,85 @@ def test_boundary_move_gain_is_exact_and_keeps_class_order():
             moved.add(int(cls[lo_cls]))
     assert moved == {0, 1, 2}  # start -> class 1, 1 -> 2, 2 -> 3
     assert ht[2] >= 1 and ht[3] <= 39  # the touched range never covers the fixed start
+
+
+def _shuffled_in_classes(rng, cls):
+    """A random class-sorted tour starting at node 0, and its inverse."""
+    t = tsp._initial_sorted(cls)
+    for k in np.unique(cls[t])[1:]:
+        idx = np.nonzero(cls[t] == k)[0]
+        t[idx] = rng.permutation(t[idx])
+    pos = np.empty_like(t)
+    pos[t] = np.arange(t.size)
+    return t, pos
+
+
+@pytest.mark.parametrize("classes", [False, True])
+@pytest.mark.parametrize("closed", [True, False])
+def test_sequential_3opt_gain_is_exact_and_keeps_tour_valid(classes, closed):
+    # _try_lk3 makes two 2-opt moves of which the first alone may lose: its returned
+    # gain must be the cost change, the tour a permutation with the start first, the
+    # classes sorted, the fixed end (an open route's dummy) in place; and it must
+    # find moves where no single improving 2-opt move is left
+    rng = np.random.default_rng(21)
+    moves = after_2opt = 0
+    for _ in range(6):
+        c = tsp.euclidean_cost(rng.uniform(0, 100, (70, 2)))
+        cc, cls = tsp._internal(c, list(rng.integers(1, 4, 69)) if classes else None, closed)
+        n = cc.shape[0]
+        fixed_hi = n - 1 if closed else n - 2
+        t, pos = _shuffled_in_classes(rng, cls)
+        nbr = tk._neighbours(cc, cls, 10, 8)
+        queue, inq, ht = np.empty(n, np.int64), np.zeros(n, np.bool_), np.array([0, 0, n, -1], np.int64)
+        for _sweep in range(10):
+            while any(tk._try_two_opt(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi) > 0 for a in range(n)):
+                pass  # a 2-opt local optimum: the first move below is one 2-opt cannot make
+            first = True
+            for a in rng.permutation(n):
+                before, tail = tsp.tour_cost(t, cc), t[fixed_hi + 1:].copy()
+                gain = tk._try_lk3(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi)
+                if gain == 0.0:
+                    continue
+                moves += 1
+                after_2opt += first
+                first = False
+                assert before - tsp.tour_cost(t, cc) == pytest.approx(gain, abs=1e-9) and gain > 0
+                assert t[0] == 0 and np.array_equal(pos[t], np.arange(n)) and sorted(t) == list(range(n))
+                assert np.array_equal(cls[t], np.sort(cls[t])) and np.array_equal(t[fixed_hi + 1:], tail)
+    assert moves >= 10 and after_2opt >= 5, (moves, after_2opt)
+
+
+def test_nearest_selection_matches_a_full_sort():
+    rng = np.random.default_rng(8)
+    c = rng.uniform(0, 1, (50, 50))
+    cand = rng.permutation(50)[:37].astype(np.int64)
+    for k in (0, 1, 5, 36, 37, 60):
+        out = np.full(70, -1, np.int64)
+        got = tk._nearest_of(c, 3, cand, 37, k, out, 2)
+        assert got == min(k, 37)
+        assert list(out[2:2 + got]) == list(cand[np.argsort(c[3, cand])][:got])
+        assert (out[:2] == -1).all() and (out[2 + got:] == -1).all()
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_renumbered_ils_on_large_instances_keeps_start_classes_and_end(closed):
+    # from RENUMBER_MIN nodes the ILS solves a renumbered copy of the problem: the
+    # tour it returns must be in the caller's numbers (same cost as recomputed), start
+    # first, classes sorted, and match the ILS without renumbering on the same seed
+    rng = np.random.default_rng(5)
+    n_jobs = tk.RENUMBER_MIN + 20
+    c = tsp.euclidean_cost(rng.uniform(0, 100, (n_jobs + 1, 2)))
+    prio = list(rng.integers(1, 4, n_jobs))
+    cc, cls = tsp._internal(c, prio, closed)
+    n = cc.shape[0]
+    fixed_hi = n - 1 if closed else n - 2
+    args = (cc, cls, 30, 4, 10, 8, fixed_hi, 1 << 30, 0.05, 0.02, 1000, 1.0, 0.5)
+    t, cost = tk._ils(*args)
+    t_plain, cost_plain = tk._ils_core(*args)
+    assert t[0] == 0 and sorted(t) == list(range(n)) and np.array_equal(cls[t], np.sort(cls[t]))
+    assert closed or t[-1] == n - 1  # the open route's dummy last
+    assert cost == pytest.approx(tsp.tour_cost(t, cc), rel=1e-12)
+    assert cost == pytest.approx(cost_plain, rel=1e-9)
+    r = tsp.ils(c, prio, closed, seed=4, iterations=30)
+    assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, n_jobs + 1)})
+    assert r.cost == pytest.approx(route_cost(c, r.order, closed), rel=1e-12)

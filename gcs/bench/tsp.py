@@ -180,7 +180,7 @@ def run(args) -> dict:
         "load_average_1min": round(os.getloadavg()[0], 2),
         "ils_iterations": "max(200, min(25 N, 10 N + 400)) kicks (double bridge inside a priority segment or, with "
                           "classes, half of them a forced class-boundary move; then exact segment orientation by DP and "
-                          "2-opt/Or-opt/Or-3opt/boundary moves, 10 neighbours of the own class and 8 of adjacent "
+                          "2-opt/Or-opt/Or-3opt/boundary moves (and from 500 nodes a sequential 3-opt move), 10 neighbours of the own class and 8 of adjacent "
                           "classes, don't-look bits)",
         "thesis_ga": "population 2N+60 rounded up to a multiple of 4, eps_h 0.9, eps_d 0.01, window >= 50 generations "
                      "(repaired (3.35); the printed rule stops at generation 0)",

@@ -19,13 +19,14 @@ Solvers
   priority classes the ILS alone misses the optimum on a few percent of small
   instances, see tests), `ils` above.
 - `ils`: iterated local search, 2-opt, Or-opt and Or-3opt (segment insertion of any
-  length) moves inside priority segments driven by neighbour lists (own class and
-  adjacent classes) with don't-look bits, plus a class-boundary move (the end of one
-  segment and the start of the next turned so that the boundary edge joins two near
-  nodes of adjacent classes), perturbed by double bridges inside a priority segment
-  and, with classes, by forced boundary moves (the local-search hybrid the thesis's
-  Moscato reference suggests), the tour cost kept by the moves' gains. Kernels:
-  `gcs.planning.tsp_kernels`.
+  length) moves and, from `tsp_kernels.LK3_MIN_NODES` nodes, a sequential 3-opt move
+  with reversals (Lin-Kernighan depth 2) inside priority segments driven by neighbour
+  lists (own class and adjacent classes) with don't-look bits, plus a class-boundary
+  move (the end of one segment and the start of the next turned so that the boundary
+  edge joins two near nodes of adjacent classes), perturbed by double bridges inside a
+  priority segment and, with classes, by forced boundary moves (the local-search
+  hybrid the thesis's Moscato reference suggests), the tour cost kept by the moves'
+  gains. Kernels: `gcs.planning.tsp_kernels`.
 """
 
 from __future__ import annotations

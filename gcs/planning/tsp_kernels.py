@@ -421,7 +421,7 @@ def _vnode(t, q, r_lo, r_hi):
     return t[r_lo + r_hi - q] if r_lo <= q <= r_hi else t[q]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # called per first move: 812 -> 778 ms at N = 1000, same tours
 def _lk_second(t, pos, c, cls, nbr, b, dn, g1, r_lo, r_hi, fixed_lo, fixed_hi):
     """Second step of a sequential 3-opt move (Lin and Kernighan 1973, depth 2): the
     tour with t[r_lo..r_hi] reversed (the first 2-opt move, which alone does not gain)

@@ -718,8 +718,9 @@ def _boundary_kick(t, pos, c, cls, nbr, seg_end, cand, fixed_hi, queue, inq, ht)
 
 @nb.njit(cache=True)
 def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi):
-    """2-opt, Or-opt and Or-3opt inside priority segments, neighbour lists, don't-look
-    bits (the queue holds the nodes whose edges changed). Moves never touch positions
+    """2-opt, Or-opt, Or-3opt and (from LK3_MIN_NODES nodes) the sequential 3-opt move
+    inside priority segments, neighbour lists, don't-look bits (the queue holds the
+    nodes whose edges changed). Moves never touch positions
     < fixed_lo or > fixed_hi. Returns the total gain."""
     n = t.shape[0]
     use_lk = USE_LK3 and n >= LK3_MIN_NODES

@@ -21,7 +21,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 # numba kernels compiled ahead of time (gcs.kernels): a cold `gcs plan` skips numba
-AOT_SOURCES := gcs/kernels.py gcs/aot.py gcs/planning/tsp_kernels.py gcs/flatness_kernel.py gcs/flatness_flags.py
+AOT_SOURCES := gcs/kernels.py gcs/aot.py gcs/planning/tsp_kernels.py gcs/flatness_kernel.py gcs/flatness_flags.py gcs/model/rotor_maps.py
 aot: build/.aot-built
 
 build/.aot-built: $(VENV)/.installed $(AOT_SOURCES)

@@ -7,7 +7,7 @@ import importlib
 import sys
 from pathlib import Path
 
-from gcs.kernels import GROUPS, module_name, source_hash
+from gcs.kernels import GROUPS, cpu_key, module_name, source_hash
 
 
 def build(group: str, out_dir: Path) -> Path:
@@ -18,6 +18,7 @@ def build(group: str, out_dir: Path) -> Path:
     cc = CC(module_name(group))
     cc.output_dir = str(out_dir)
     cc.verbose = False
+    cc.target_cpu = "host" if cpu_key() else ""  # "": generic x86-64 (see gcs.kernels.cpu_key)
     for name, (fn, sig) in exports.items():
         cc.export(name, sig)(getattr(mod, fn).py_func)
     digest = source_hash(group)

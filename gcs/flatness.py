@@ -1,9 +1,9 @@
 """Differential flatness of the quaternion Newton-Euler model, thesis section 3.1:
 from the flat outputs (position and its derivatives to 4th order, ZYX yaw and its
 first two derivatives) to attitude, body rates, body angular accelerations, thrust,
-torques (3.7)-(3.30), and through the rotor maps to rotor speeds and PWM duty (4.1).
-One compiled pass over the samples (`gcs.flatness_kernel`); drag is not part of the
-flat model (3.11).
+torques (3.7)-(3.30), and through the rotor maps to rotor speeds and PWM duty (4.1),
+with the limits (5.2)-(5.3). One compiled pass over the samples
+(`gcs.flatness_kernel`); drag is not part of the flat model (3.11).
 
 Thesis erratum: three misprints, each caught by a test in tests/test_flatness.py:
 - (3.24) prints "v - z_B . v"; the projection needs (z_B . v) z_B.
@@ -20,13 +20,14 @@ x_B is; cos(theta) = 0, where [x_B y_C z_G] is not invertible) are flagged in
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from gcs import flatness_flags as flags_
 from gcs.model.params import get_params
-from gcs.model.rotors import mixer, rotor_thrust_to_duty, saturate_squares, thrust_limits, thrust_upper_bound
+from gcs.model.rotors import mixer, thrust_limits
 
 
 _KERNELS = None
@@ -40,6 +41,20 @@ def _kernels():
 
         _KERNELS = load("flatness")
     return _KERNELS
+
+
+@functools.lru_cache(maxsize=16)
+def _constants(p, configuration) -> tuple:
+    """The kernel's vehicle arguments after pos and yaw: mass, gravity, inertia; then
+    M^-1 of (2.11), omega_min^2, omega_max^2, k, Table A.1's c1, c2, T_min and T_max
+    of (5.2), n of (5.3) (max_rate goes between the two groups). Cached: inverting M
+    and building the arrays cost more than 1 % of a 10 000-sample call."""
+    t_min, t_max = thrust_limits(p)
+    c1, c2 = p.duty_to_thrust
+    return ((float(p.mass), float(p.gravity), np.asarray(p.inertia_diag, float)),
+            (np.ascontiguousarray(np.linalg.inv(mixer(p, configuration))), float(p.omega_min) ** 2,
+             float(p.omega_max) ** 2, float(p.k), float(c1), float(c2), float(t_min), float(t_max),
+             int(p.inverted_thrust_order)))
 
 
 @dataclass
@@ -70,39 +85,26 @@ def flat_states(
     0..2 (ZYX yaw, (3.9)-(3.10)). max_body_rate [rad/s] optionally bounds |omega|.
 
     (3.7)-(3.30) run as one fused compiled loop over the samples
-    (`gcs.flatness_kernel`); the rotor maps (2.11), (4.1) and the limits (5.2)-(5.3)
-    are `gcs.model.rotors`'s, on whole arrays."""
+    (`gcs.flatness_kernel`), and in the same loop the rotor maps (2.11), S_Omega, (4.1)
+    and the limits (5.2)-(5.3): `gcs.model.rotor_maps`'s formulas, which
+    `gcs.model.rotors` applies to whole arrays."""
     fk = _kernels()
     p = get_params(params)
     P = np.asarray(pos, dtype=float)  # any strides: the kernel reads in place
     yaw = np.asarray(yaw, dtype=float)
     if P.ndim != 3 or P.shape[0] < 5 or P.shape[2] != 3 or yaw.ndim != 2 or yaw.shape[0] < 3 or yaw.shape[1] != P.shape[1]:
         raise ValueError(f"flat outputs: pos must be (5, N, 3) and yaw (3, N), got {P.shape} and {yaw.shape}")
-    if not fk.all_finite(P, yaw):
+    body, rotors = _constants(p, configuration or p.configuration)
+    rate = np.inf if max_body_rate is None else float(max_body_rate)
+    R, q, w, a, eta, tau, thrust, tdot, speed, pwm, state, finite = fk.flat_kernel(P, yaw, *body, rate, *rotors)
+    if not finite:
         raise ValueError("flat outputs must be finite (a NaN or inf in position or yaw derivatives)")
-    R, q, w, a, eta, tau, thrust, tdot, flags = fk.flat_kernel(
-        P, yaw, float(p.mass), float(p.gravity), np.asarray(p.inertia_diag, float),
-        np.inf if max_body_rate is None else float(max_body_rate))
-
-    # rotor speeds and PWM through (2.11) and (4.1)
-    wrench = np.empty((4, thrust.size))
-    wrench[0], wrench[1:] = thrust, tau.T
-    sq = np.linalg.inv(mixer(p, configuration)) @ wrench
-    sq_sat, rotor_ok = saturate_squares(sq, p, axis=0)  # S_Omega on the squares
-    rotor_speed = np.sqrt(sq_sat)
-    pwm = rotor_thrust_to_duty(p.k * sq_sat, p)
-
-    singular = (flags & flags_.SINGULAR) != 0
-    t_min, _ = thrust_limits(p)
-    thrust_ok = (thrust >= t_min) & (thrust <= thrust_upper_bound(R[:, 2, 2], p))
-    reasons = {"singular": singular, "rotor_speed": ~rotor_ok, "thrust": ~thrust_ok}
-    if max_body_rate is not None:
-        reasons["body_rate"] = (flags & flags_.RATE_BAD) != 0
-    feasible = ~(singular | ~rotor_ok | ~thrust_ok | reasons.get("body_rate", False))
+    names = ("singular", "rotor_speed", "thrust") + (() if max_body_rate is None else ("body_rate",))
+    reasons = {name: state[flags_.REASON_ROWS[name]] for name in names}
     # every division has a guarded divisor, so finite inputs give finite outputs
     return FlatStates(rotation=R, quaternion=q, omega=w, alpha=a, euler_rates=eta, thrust=thrust,
-                      thrust_rate=tdot, torque=tau, rotor_speed=rotor_speed.T, pwm=pwm.T, feasible=feasible,
-                      singular=singular, reasons=reasons)
+                      thrust_rate=tdot, torque=tau, rotor_speed=speed, pwm=pwm, feasible=state[flags_.FEASIBLE],
+                      singular=reasons["singular"], reasons=reasons)
 
 
 def sample_times(duration: float, rate_hz: float) -> np.ndarray:

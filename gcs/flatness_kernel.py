@@ -1,9 +1,12 @@
 """The flatness map of `gcs.flatness` fused into one compiled loop over the samples
-(numba, cached): every quantity of (3.7)-(3.30) for one sample is
-computed from registers before the next sample is read, instead of ~150 whole-array
-NumPy passes. The equations and their thesis notes are documented in
+(numba, cached): every quantity of (3.7)-(3.30) for one sample, and then its rotor
+speeds and PWM duty through (2.11), S_Omega and (4.1) and its limit checks
+(5.2)-(5.3), is computed from registers before the next sample is read, instead of
+~150 whole-array NumPy passes. The equations and their thesis notes are documented in
 `gcs.flatness`; the per-sample steps below follow them in order and with
-the same guards (IEEE arithmetic, no fastmath)."""
+the same guards (IEEE arithmetic, no fastmath). The rotor maps are not written here:
+they are `gcs.model.rotor_maps`'s functions, the ones `gcs.model.rotors` applies to
+whole arrays, compiled by numba."""
 
 from __future__ import annotations
 
@@ -12,7 +15,9 @@ import math
 import numba as nb
 import numpy as np
 
-from gcs.flatness_flags import A33_SINGULAR, AXIS_SINGULAR, DET_SINGULAR, FREE_FALL, RATE_BAD
+from gcs.flatness_flags import (A33_SINGULAR, AXIS_SINGULAR, DET_SINGULAR, FEASIBLE, FREE_FALL, RATE_BAD, RATE_ROW,
+                                ROTOR_BAD, ROTOR_ROW, SINGULAR, SINGULAR_ROW, THRUST_BAD, THRUST_ROW)
+from gcs.model import rotor_maps
 
 EPS_ACC = 1e-3  # m/s^2: below this |p_ddot + g z_G| the thrust direction is undefined
 EPS_AXIS = 1e-6  # |y_C x z_B| below this: x_B undefined by (3.9)
@@ -161,19 +166,106 @@ def _torque(i, w, a, inertia, tau):
     tau[i, 0], tau[i, 1], tau[i, 2] = I0 * a[i, 0] + q0, I1 * a[i, 1] + q1, I2 * a[i, 2] + q2
 
 
+@nb.njit(cache=True, inline="always")
+def _sample_finite(P, yaw, i):
+    """No NaN or inf among sample i's flat outputs (no temporaries)."""
+    s = yaw[0, i] + yaw[1, i] + yaw[2, i]
+    for d in range(5):
+        s += P[d, i, 0] + P[d, i, 1] + P[d, i, 2]
+    if math.isfinite(s):  # a sum is finite only when no term is NaN or inf... or it overflows
+        return True
+    for d in range(5):
+        for a in range(3):
+            if not math.isfinite(P[d, i, a]):
+                return False
+    for d in range(3):
+        if not math.isfinite(yaw[d, i]):
+            return False
+    return True
+
+
+def _compiled(fn):
+    """A `gcs.model.rotor_maps` formula as a numba function, inlined where it is called."""
+    return nb.njit(cache=True, inline="always", error_model="numpy")(fn)
+
+
+_squares_of_wrench = _compiled(rotor_maps.squares_of_wrench)
+_square_reachable = _compiled(rotor_maps.square_reachable)
+_saturate_square = _compiled(rotor_maps.saturate_square)
+_duty_of_rotor_thrust = _compiled(rotor_maps.duty_of_rotor_thrust)
+_thrust_bound_of_tilt = _compiled(rotor_maps.thrust_bound_of_tilt)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _squares(i, T, tau, m_inv, sq_lo, sq_hi, sq):
+    """Sample i's squared rotor speeds by (2.11) inverted, into sq[i] (`_rotor_maps`
+    turns them into speeds and PWM); whether every rotor is inside S_Omega's range
+    (as `gcs.model.rotors.rotor_speeds`)."""
+    s0, s1, s2, s3 = _squares_of_wrench(m_inv, T, tau[i, 0], tau[i, 1], tau[i, 2])
+    sq[i, 0], sq[i, 1], sq[i, 2], sq[i, 3] = s0, s1, s2, s3
+    return (_square_reachable(s0, sq_lo, sq_hi) & _square_reachable(s1, sq_lo, sq_hi)
+            & _square_reachable(s2, sq_lo, sq_hi) & _square_reachable(s3, sq_lo, sq_hi))
+
+
 @nb.njit(cache=True, error_model="numpy")
-def flat_kernel(P, yaw, m, g, inertia, max_rate):
+def _rotor_maps(sq, pwm, start, stop, sq_lo, sq_hi, k, c1, c2):
+    """Elements start..stop of the flat (4 N) squared rotor speeds, in place: S_Omega,
+    Omega = sqrt, and into pwm the duty (4.1) of the saturated k Omega^2 (as
+    `gcs.model.rotors.rotor_thrust_to_duty`). A branch-free loop over contiguous
+    elements, which LLVM vectorises: per sample, with the rotors one at a time, the
+    eight square roots and four divisions cost five times as much."""
+    for e in range(start, stop):
+        s = _saturate_square(sq[e], sq_lo, sq_hi)
+        pwm[e] = _duty_of_rotor_thrust(k * s, c1, c2)
+        sq[e] = math.sqrt(s)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _continuous(q, i, flip):
+    """No q / -q jumps along the samples (rotation.quat_continuous): q[i] times the
+    sign that keeps it within 90 degrees of q[i-1] (stored already flipped)."""
+    if i > 0:
+        dq = 0.0
+        for j in range(4):
+            dq += q[i, j] * q[i - 1, j] * flip  # q[i-1] is stored flipped: undo it
+        if dq < 0.0:
+            flip = -flip
+    for j in range(4):
+        q[i, j] *= flip
+    return flip
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _store_state(i, f, state):
+    """state[:, i]: feasible, and the reason rows of `gcs.flatness_flags`, from the
+    sample's flag bits."""
+    state[FEASIBLE, i] = f == 0
+    state[SINGULAR_ROW, i] = (f & SINGULAR) != 0
+    state[ROTOR_ROW, i] = (f & ROTOR_BAD) != 0
+    state[THRUST_ROW, i] = (f & THRUST_BAD) != 0
+    state[RATE_ROW, i] = (f & RATE_BAD) != 0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def flat_kernel(P, yaw, m, g, inertia, max_rate, m_inv, sq_lo, sq_hi, k, c1, c2, t_min, t_max, n_inv):
     """P (5, N, 3), yaw (3, N): R (N,3,3), q (N,4) sign-continuous, omega, alpha,
-    euler rates, torque (N,3), thrust, thrust rate (N,), flags (N,). The rotor maps
-    stay with `gcs.model.rotors` (one S_Omega for the whole code)."""
+    euler rates, torque (N,3), thrust, thrust rate (N,), rotor speeds and PWM (N,4),
+    state (5, N) bool (rows of `gcs.flatness_flags`), and whether every input was
+    finite (if not, the outputs are incomplete). Rotor maps: m_inv = M^-1 of (2.11),
+    sq_lo/sq_hi = omega_min^2/omega_max^2, k, Table A.1's c1 c2; limits (5.2)-(5.3):
+    t_min, t_max and n of sin^(2n). Every sample's states, then the rotor maps of all
+    samples in one vectorised loop."""
     n = P.shape[1]
     R = np.empty((n, 3, 3))
     q = np.empty((n, 4))
     w, a, eta, tau = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
     thrust, tdot = np.empty(n), np.empty(n)
-    flags = np.zeros(n, np.int64)
+    speed, pwm = np.empty((n, 4)), np.empty((n, 4))
+    state = np.empty((5, n), np.bool_)
     flip = 1.0
     for i in range(n):
+        if not _sample_finite(P, yaw, i):
+            return R, q, w, a, eta, tau, thrust, tdot, speed, pwm, state, False
         na, f, cp, sp = _attitude(P, yaw, i, g, R)
         f2, T, ts, td, g0, g1, g2, r0, r1, r2, a31, a32, a33 = _rates(P, yaw, i, m, R, na, cp, sp, w, eta)
         thrust[i], tdot[i] = T, td
@@ -182,32 +274,12 @@ def flat_kernel(P, yaw, m, g, inertia, max_rate):
         _torque(i, w, a, inertia, tau)
         if w[i, 0] ** 2 + w[i, 1] ** 2 + w[i, 2] ** 2 > max_rate * max_rate:
             f |= RATE_BAD
+        if not _squares(i, T, tau, m_inv, sq_lo, sq_hi, speed):  # S_Omega's range
+            f |= ROTOR_BAD
+        if not (T >= t_min and T <= _thrust_bound_of_tilt(R[i, 2, 2], t_min, t_max, n_inv)):  # (5.2)-(5.3)
+            f |= THRUST_BAD
         _quaternion(R, q, i)
-        if i > 0:  # no q / -q jumps along the samples (rotation.quat_continuous)
-            dq = 0.0
-            for j in range(4):
-                dq += q[i, j] * q[i - 1, j] * flip  # q[i-1] is stored flipped: undo it
-            if dq < 0.0:
-                flip = -flip
-        for j in range(4):
-            q[i, j] *= flip
-        flags[i] = f
-    return R, q, w, a, eta, tau, thrust, tdot, flags
-
-
-@nb.njit(cache=True)
-def all_finite(P, yaw):
-    """No NaN or inf among the flat outputs (one pass, no temporaries)."""
-    for i in range(P.shape[1]):
-        s = yaw[0, i] + yaw[1, i] + yaw[2, i]
-        for d in range(5):
-            s += P[d, i, 0] + P[d, i, 1] + P[d, i, 2]
-        if not math.isfinite(s):  # a sum is finite only when no term is NaN or inf... or it overflows
-            for d in range(5):
-                for a in range(3):
-                    if not math.isfinite(P[d, i, a]):
-                        return False
-            for d in range(3):
-                if not math.isfinite(yaw[d, i]):
-                    return False
-    return True
+        flip = _continuous(q, i, flip)
+        _store_state(i, f, state)
+    _rotor_maps(speed.reshape(-1), pwm.reshape(-1), 0, 4 * n, sq_lo, sq_hi, k, c1, c2)
+    return R, q, w, a, eta, tau, thrust, tdot, speed, pwm, state, True

@@ -219,3 +219,56 @@ def test_strided_input_gives_the_same_states_and_bad_shapes_are_refused():
         bad = np.ascontiguousarray(d[:, :, :3])
         bad[4, 100, 2] = np.inf
         flat_states(bad, d[:3, :, 3])
+
+
+def _unfused_rotor_stage(s, p, configuration=None, max_body_rate=None):
+    """The rotor maps and limit checks of `s` recomputed the unfused way, as
+    flat_states ran them after its kernel before issue 15 fused them in:
+    `gcs.model.rotors` on whole arrays. (speed, pwm, rotor, thrust, body-rate flags)."""
+    from gcs.model.rotors import rotor_speeds_squared, rotor_thrust_to_duty, saturate_squares, thrust_limits, thrust_upper_bound
+
+    wrench = np.column_stack([s.thrust, s.torque])
+    sq, reachable = saturate_squares(rotor_speeds_squared(wrench, p, configuration), p)
+    t_min, _ = thrust_limits(p)
+    thrust_ok = (s.thrust >= t_min) & (s.thrust <= thrust_upper_bound(s.rotation[:, 2, 2], p))
+    rate = np.zeros(s.thrust.size, bool) if max_body_rate is None else (s.omega**2).sum(axis=1) > max_body_rate**2
+    return np.sqrt(sq), rotor_thrust_to_duty(p.k * sq, p), ~reachable, ~thrust_ok, rate
+
+
+def _case(name):
+    """(trajectory, samples per second, configuration, max body rate) of a real trajectory."""
+    from pathlib import Path
+
+    from gcs.trajectory import Trajectory, read_csv
+
+    missions = Path(__file__).resolve().parent.parent / "missions"
+    if name == "looping":  # a flip: upside-down samples, where (5.3) bounds the thrust
+        return read_csv(missions / "looping.csv"), 1200.0, None, None
+    fig8 = read_csv(missions / "figure8.csv")
+    if name == "figure8_3x":  # three times faster: beyond the rotors and the thrust range
+        return Trajectory(fig8.durations / 3.0, fig8.coeffs * (3.0 ** np.arange(8))[None, None, :]), 3000.0, None, None
+    return fig8, 1000.0, ("+" if name == "plus" else None), (2.0 if name == "rate" else None)
+
+
+@pytest.mark.parametrize("name", ["figure8", "looping", "figure8_3x", "plus", "rate"])
+def test_fused_rotor_stage_matches_the_unfused_numpy_path(name):
+    """The rotor speeds, PWM and limit flags the kernel computes in its loop are the
+    whole-array `gcs.model.rotors` path's on real trajectories (missions/*.csv)."""
+    traj, rate_hz, cfg, max_rate = _case(name)
+    _, s = preview(traj, rate_hz, P, cfg, max_rate)
+    speed, pwm, rotor_bad, thrust_bad, rate_bad = _unfused_rotor_stage(s, P, cfg, max_rate)
+    assert s.thrust.size > 5000
+    np.testing.assert_allclose(s.rotor_speed, speed, rtol=1e-12, atol=1e-9 * P.omega_max)
+    np.testing.assert_allclose(s.pwm, pwm, rtol=0, atol=1e-12)
+    assert np.array_equal(s.reasons["rotor_speed"], rotor_bad)
+    assert np.array_equal(s.reasons["thrust"], thrust_bad)
+    assert np.array_equal(s.reasons.get("body_rate", np.zeros_like(rate_bad)), rate_bad)
+    assert np.array_equal(s.feasible, ~(s.singular | rotor_bad | thrust_bad | rate_bad))
+    assert s.rotor_speed.flags.c_contiguous and s.pwm.flags.c_contiguous
+    if name == "looping":
+        assert (s.rotation[:, 2, 2] < -0.5).any()
+    if name == "figure8_3x":  # the checks and S_Omega did something
+        assert rotor_bad.any() and thrust_bad.any() and not rotor_bad.all()
+        assert (s.rotor_speed == P.omega_max).any() and (s.rotor_speed == P.omega_min).any() and (s.pwm == 0.0).any()
+    if name == "rate":
+        assert rate_bad.any() and not rate_bad.all()

@@ -35,13 +35,20 @@ def test_tsp_kernels_agree():
 
 
 def test_flatness_kernels_agree():
+    from gcs.flatness import _constants
+    from gcs.flatness_flags import RATE_ROW
+    from gcs.model import get_params
+
     aot, jit = _aot("flatness"), kernels.jit("flatness")
     traj = figure_eight()
     d = traj.evaluate(np.linspace(0, traj.duration, 500), 4)
-    args = (d[:, :, :3], d[:3, :, 3], 0.03, 9.81, np.array([1.4e-5, 1.4e-5, 2.2e-5]), 30.0)
-    for a, j in zip(aot.flat_kernel(*args), jit.flat_kernel(*args)):
+    body, rotors = _constants(get_params("crazyflie2"), "x")
+    args = (d[:, :, :3], d[:3, :, 3], *body, 1.0, *rotors)
+    ra, rj = aot.flat_kernel(*args), jit.flat_kernel(*args)
+    assert ra[-1] and rj[-1]  # the inputs were finite
+    for a, j in zip(ra, rj):
         assert np.array_equal(a, j)
-    assert aot.all_finite(d[:, :, :3], d[:3, :, 3]) and jit.all_finite(d[:, :, :3], d[:3, :, 3])
+    assert ra[-2][RATE_ROW].any() and not ra[-2][RATE_ROW].all()  # |omega| > 1 rad/s at some samples
 
 
 def test_stale_extension_is_not_used(monkeypatch, capsys):
@@ -52,6 +59,17 @@ def test_stale_extension_is_not_used(monkeypatch, capsys):
     assert "stale" in capsys.readouterr().err
     monkeypatch.setenv("GCS_NO_AOT", "1")
     assert kernels.load("flatness").flat_kernel is kernels.jit("flatness").flat_kernel
+
+
+def test_extension_built_for_another_cpu_is_stale(monkeypatch, capsys):
+    """The AOT build targets the host CPU: on a CPU with other instruction-set flags
+    the extension could hit an illegal instruction, so it counts as stale."""
+    _aot("flatness")
+    assert kernels.cpu_key()  # Linux: the flags of /proc/cpuinfo
+    monkeypatch.setattr(kernels, "cpu_key", lambda: "0123456789abcdef")
+    k = kernels.load("flatness")
+    assert k.flat_kernel is kernels.jit("flatness").flat_kernel
+    assert "stale" in capsys.readouterr().err
 
 
 FAULTS_PROBE = """

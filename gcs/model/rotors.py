@@ -3,12 +3,17 @@
 Rotor numbering (from the signs of (2.9)): 1 front-right, 2 back-right, 3 back-left,
 4 front-left, with rotors 1 and 3 spinning so that their drag torque is -b Omega^2
 about z_B and rotors 2 and 4 +b Omega^2 (A.4).
+
+The formulas of the inverse mixer, S_Omega, the duty map and (5.3) are
+`gcs.model.rotor_maps`'s: the functions here apply them to arrays, and the flatness
+kernel compiles the same ones into its per-sample loop.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from gcs.model import rotor_maps
 from gcs.model.params import VehicleParams, get_params
 
 
@@ -49,9 +54,10 @@ def wrench_from_rotor_speeds(omega: np.ndarray, params, configuration=None) -> n
 
 
 def rotor_speeds_squared(wrench: np.ndarray, params, configuration=None) -> np.ndarray:
-    """Omega^2 = M^-1 [T, tau]; may be negative when the wrench is unreachable."""
+    """Omega^2 = M^-1 [T, tau] (..., 4); may be negative when the wrench is unreachable."""
     M_inv = np.linalg.inv(mixer(params, configuration))
-    return np.asarray(wrench, dtype=float) @ M_inv.T
+    w = np.asarray(wrench, dtype=float)
+    return np.stack(rotor_maps.squares_of_wrench(M_inv, w[..., 0], w[..., 1], w[..., 2], w[..., 3]), axis=-1)
 
 
 def rotor_speeds(wrench: np.ndarray, params, configuration=None) -> tuple[np.ndarray, np.ndarray]:
@@ -66,8 +72,8 @@ def saturate_squares(sq: np.ndarray, params, axis: int = -1) -> tuple[np.ndarray
     squares clipped to [omega_min^2, omega_max^2], whether every rotor was inside)."""
     p = get_params(params)
     lo, hi = p.omega_min**2, p.omega_max**2
-    reachable = np.all((sq >= lo - 1e-9) & (sq <= hi * (1 + 1e-12)), axis=axis)
-    return np.clip(sq, lo, hi), reachable
+    reachable = np.all(rotor_maps.square_reachable(sq, lo, hi), axis=axis)
+    return rotor_maps.saturate_square(sq, lo, hi), reachable
 
 
 def rotor_thrust_to_duty(f: np.ndarray, params) -> np.ndarray:
@@ -75,9 +81,7 @@ def rotor_thrust_to_duty(f: np.ndarray, params) -> np.ndarray:
     T(d) = c1 d + c2 d^2, which is the thrust of all four rotors at duty d."""
     p = get_params(params)
     c1, c2 = p.duty_to_thrust
-    total = 4.0 * np.clip(np.asarray(f, dtype=float), 0.0, None)
-    d = (-c1 + np.sqrt(c1 * c1 + 4.0 * c2 * total)) / (2.0 * c2)
-    return np.clip(d, 0.0, 1.0)
+    return rotor_maps.duty_of_rotor_thrust(np.asarray(f, dtype=float), c1, c2)
 
 
 def duty_to_rotor_thrust(d: np.ndarray, params) -> np.ndarray:
@@ -118,9 +122,8 @@ def thrust_upper_bound(z_body_world_z: np.ndarray, params) -> np.ndarray:
     vehicle cannot drive itself into the floor. T- is taken as T_min."""
     p = get_params(params)
     t_minus, t_plus = thrust_limits(p)
-    c = np.clip(np.asarray(z_body_world_z, dtype=float), -1.0, 1.0)
-    sin2n = (1.0 - c * c) ** p.inverted_thrust_order
-    return np.where(c >= 0.0, t_plus, t_minus + (t_plus - t_minus) * sin2n)
+    return rotor_maps.thrust_bound_of_tilt(np.asarray(z_body_world_z, dtype=float), t_minus, t_plus,
+                                           p.inverted_thrust_order)
 
 
 def saturate_thrust(T: np.ndarray, z_body_world_z: np.ndarray, params) -> np.ndarray:

@@ -101,3 +101,36 @@ def test_torque_saturation_keeps_rotors_in_range_at_hover():
         w = np.array([P.weight, 0.0, 0.0, 0.0])
         w[1 + axis] = lim[axis]
         assert rotor_speeds(w, P)[1]
+
+
+def test_rotor_map_formulas_compile_to_the_numpy_values():
+    """gcs.model.rotor_maps is the one source of the rotor maps: `gcs.model.rotors`
+    applies its functions to arrays, the flatness kernel compiles them with numba and
+    applies them per sample. Both give the same numbers, NaN included."""
+    from gcs import flatness_kernel as fk
+    from gcs.model import rotor_maps as rm
+
+    lo, hi = P.omega_min**2, P.omega_max**2
+    t_min, t_max = thrust_limits(P)
+    c1, c2 = P.duty_to_thrust
+    x = np.r_[np.linspace(-0.5 * hi, 1.5 * hi, 41), lo, hi, hi * (1 + 1e-13), lo - 1e-10, np.nan]
+    f = np.r_[np.linspace(-0.05, 0.3, 37), 0.0, np.nan]
+    c = np.r_[np.linspace(-1.5, 1.5, 61), -0.0, np.nan]
+    m_inv = np.linalg.inv(mixer(P))
+    w = np.random.default_rng(3).normal(0, 1, (4, 20)) * np.array([[0.3], [2e-3], [2e-3], [2e-4]])
+    cases = [
+        (fk._square_reachable, rm.square_reachable, (x, lo, hi)),
+        (fk._saturate_square, rm.saturate_square, (x, lo, hi)),
+        (fk._duty_of_rotor_thrust, rm.duty_of_rotor_thrust, (f, c1, c2)),
+        (fk._thrust_bound_of_tilt, rm.thrust_bound_of_tilt, (c, t_min, t_max, P.inverted_thrust_order)),
+    ]
+    for compiled, numpy_fn, (arr, *rest) in cases:
+        whole = numpy_fn(arr, *rest)
+        one_by_one = np.array([compiled(v, *rest) for v in arr])
+        assert np.array_equal(whole, one_by_one, equal_nan=True), numpy_fn.__name__
+    whole = np.stack(rm.squares_of_wrench(m_inv, *w))
+    one_by_one = np.array([fk._squares_of_wrench(m_inv, *w[:, i]) for i in range(w.shape[1])]).T
+    assert np.array_equal(whole, one_by_one)
+    # the saturation is S_Omega's clip, and the rewritten (5.3) keeps T+ exact upright
+    assert np.array_equal(rm.saturate_square(x, lo, hi), np.clip(x, lo, hi), equal_nan=True)
+    assert np.all(rm.thrust_bound_of_tilt(np.array([0.0, 0.3, 1.0, 2.0]), t_min, t_max, 2) == t_max)

@@ -49,6 +49,7 @@ def module_name(group: str) -> str:
 DEPENDS = {"flatness": ("gcs.flatness_flags", "gcs.model.rotor_maps")}  # modules a kernel compiles in
 
 
+@functools.cache
 def cpu_key() -> str:
     """The instruction-set flags of this machine's CPU (the first `flags` line of
     Linux's /proc/cpuinfo), "" where they cannot be read. The AOT build compiles for the

@@ -102,7 +102,7 @@ TOP_PAD_BYTES = 64 << 20
 @functools.cache  # once per process
 def keep_freed_memory() -> None:
     """Lets glibc keep 64 MB of freed heap instead of returning it to the OS at every
-    free. A kernel call allocates its outputs (2 MB for 10 000 flatness samples); with
+    free. A kernel call allocates its outputs (3 MB for 10 000 flatness samples); with
     the default pad the heap was trimmed after each call and the next page-faulted it
     all back: `gcs bench flatness` took 2.5 ms in an AOT process against 1.4 ms under
     JIT (where numba's own allocations happen to hold the heap up). Untouched padding

@@ -53,6 +53,7 @@ def test_flatness_kernels_agree():
 
 def test_stale_extension_is_not_used(monkeypatch, capsys):
     _aot("tsp")
+    monkeypatch.delenv("GCS_NO_AOT", raising=False)
     monkeypatch.setattr(kernels, "source_hash", lambda group: -1)
     k = kernels.load("tsp")
     assert not k.__class__.__name__ == "module"  # the JIT namespace, not the extension
@@ -65,6 +66,7 @@ def test_extension_built_for_another_cpu_is_stale(monkeypatch, capsys):
     """The AOT build targets the host CPU: on a CPU with other instruction-set flags
     the extension could hit an illegal instruction, so it counts as stale."""
     _aot("flatness")
+    monkeypatch.delenv("GCS_NO_AOT", raising=False)
     assert kernels.cpu_key()  # Linux: the flags of /proc/cpuinfo
     monkeypatch.setattr(kernels, "cpu_key", lambda: "0123456789abcdef")
     k = kernels.load("flatness")

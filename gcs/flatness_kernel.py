@@ -38,9 +38,11 @@ def _safe(x, eps):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _quaternion(R, q, i):
-    """w >= 0 quaternion of R[i]: sqrt(1 + tr) / 2 where the trace is >= 0, otherwise
-    Shepperd's branch with the largest diagonal (as `rotation.matrix_to_quat`)."""
+def _quaternion(R, i):
+    """w >= 0 quaternion (w, x, y, z) of R[i]: sqrt(1 + tr) / 2 where the trace is >= 0,
+    otherwise Shepperd's branch with the largest diagonal (as `rotation.matrix_to_quat`).
+    Kept in registers until `_store_continuous` stores it once (stored and read back
+    per component, the kernel took 2 % longer)."""
     r = R[i]
     tr = r[0, 0] + r[1, 1] + r[2, 2]
     b = 0
@@ -51,23 +53,22 @@ def _quaternion(R, q, i):
                 best, b = r[j, j], j + 1
     if b == 0:
         s = 2.0 * math.sqrt(max(1.0 + tr, 1e-12 if tr >= 0.0 else 1e-300))
-        q[i, 0], q[i, 1], q[i, 2], q[i, 3] = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
+        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
     elif b == 1:
         s = 2.0 * math.sqrt(max(1.0 + r[0, 0] - r[1, 1] - r[2, 2], 1e-300))
-        q[i, 0], q[i, 1], q[i, 2], q[i, 3] = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
+        w, x, y, z = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
     elif b == 2:
         s = 2.0 * math.sqrt(max(1.0 + r[1, 1] - r[0, 0] - r[2, 2], 1e-300))
-        q[i, 0], q[i, 1], q[i, 2], q[i, 3] = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
+        w, x, y, z = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
     else:
         s = 2.0 * math.sqrt(max(1.0 + r[2, 2] - r[0, 0] - r[1, 1], 1e-300))
-        q[i, 0], q[i, 1], q[i, 2], q[i, 3] = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
+        w, x, y, z = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
     if tr < 0.0:  # Shepperd's branches are normalised (as matrix_to_quat)
-        nq = math.sqrt(q[i, 0] ** 2 + q[i, 1] ** 2 + q[i, 2] ** 2 + q[i, 3] ** 2)
-        for j in range(4):
-            q[i, j] /= nq
-    if q[i, 0] < 0.0:
-        for j in range(4):
-            q[i, j] = -q[i, j]
+        nq = math.sqrt(w ** 2 + x ** 2 + y ** 2 + z ** 2)
+        w, x, y, z = w / nq, x / nq, y / nq, z / nq
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    return w, x, y, z
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -222,17 +223,17 @@ def _rotor_maps(sq, pwm, start, stop, sq_lo, sq_hi, k, c1, c2):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _continuous(q, i, flip):
-    """No q / -q jumps along the samples (rotation.quat_continuous): q[i] times the
-    sign that keeps it within 90 degrees of q[i-1] (stored already flipped)."""
-    if i > 0:
-        dq = 0.0
-        for j in range(4):
-            dq += q[i, j] * q[i - 1, j] * flip  # q[i-1] is stored flipped: undo it
+def _store_continuous(q, i, w, x, y, z, flip):
+    """q[i] = (w, x, y, z) times the sign that keeps it within 90 degrees of q[i-1]
+    (no q / -q jumps along the samples, as rotation.quat_continuous); that sign."""
+    if i > 0:  # q[i-1] is stored flipped: the products undo it
+        dq = w * q[i - 1, 0] * flip
+        dq += x * q[i - 1, 1] * flip
+        dq += y * q[i - 1, 2] * flip
+        dq += z * q[i - 1, 3] * flip
         if dq < 0.0:
             flip = -flip
-    for j in range(4):
-        q[i, j] *= flip
+    q[i, 0], q[i, 1], q[i, 2], q[i, 3] = w * flip, x * flip, y * flip, z * flip
     return flip
 
 
@@ -279,8 +280,8 @@ def flat_kernel(P, yaw, m, g, inertia, max_rate, m_inv, sq_lo, sq_hi, k, c1, c2,
             f |= ROTOR_BAD
         if not (T >= t_min and T <= _thrust_bound_of_tilt(R[i, 2, 2], t_min, t_max, n_inv)):  # (5.2)-(5.3)
             f |= THRUST_BAD
-        _quaternion(R, q, i)
-        flip = _continuous(q, i, flip)
+        qw, qx, qy, qz = _quaternion(R, i)
+        flip = _store_continuous(q, i, qw, qx, qy, qz, flip)
         _store_state(i, f, state)
     _rotor_maps(speed.reshape(-1), pwm.reshape(-1), 0, 4 * n, sq_lo, sq_hi, k, c1, c2)
     return R, q, w, a, eta, tau, thrust, tdot, speed, pwm, state, True

@@ -2,8 +2,9 @@
 from the flat outputs (position and its derivatives to 4th order, ZYX yaw and its
 first two derivatives) to attitude, body rates, body angular accelerations, thrust,
 torques (3.7)-(3.30), and through the rotor maps to rotor speeds and PWM duty (4.1),
-with the limits (5.2)-(5.3). One compiled pass over the samples
-(`gcs.flatness_kernel`); drag is not part of the flat model (3.11).
+with the limits (5.2)-(5.3). One compiled call (`gcs.flatness_kernel`): a pass over
+the samples, then one over their rotor values; drag is not part of the flat model
+(3.11).
 
 Thesis erratum: three misprints, each caught by a test in tests/test_flatness.py:
 - (3.24) prints "v - z_B . v"; the projection needs (z_B . v) z_B.
@@ -85,9 +86,9 @@ def flat_states(
     0..2 (ZYX yaw, (3.9)-(3.10)). max_body_rate [rad/s] optionally bounds |omega|.
 
     (3.7)-(3.30) run as one fused compiled loop over the samples
-    (`gcs.flatness_kernel`), and in the same loop the rotor maps (2.11), S_Omega, (4.1)
-    and the limits (5.2)-(5.3): `gcs.model.rotor_maps`'s formulas, which
-    `gcs.model.rotors` applies to whole arrays."""
+    (`gcs.flatness_kernel`), and in the same compiled call the rotor maps (2.11),
+    S_Omega, (4.1) and the limits (5.2)-(5.3): `gcs.model.rotor_maps`'s formulas,
+    which `gcs.model.rotors` applies to whole arrays."""
     fk = _kernels()
     p = get_params(params)
     P = np.asarray(pos, dtype=float)  # any strides: the kernel reads in place

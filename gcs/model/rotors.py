@@ -6,7 +6,7 @@ about z_B and rotors 2 and 4 +b Omega^2 (A.4).
 
 The formulas of the inverse mixer, S_Omega, the duty map and (5.3) are
 `gcs.model.rotor_maps`'s: the functions here apply them to arrays, and the flatness
-kernel compiles the same ones into its per-sample loop.
+kernel compiles the same ones into its loops.
 """
 
 from __future__ import annotations

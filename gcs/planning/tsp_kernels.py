@@ -459,6 +459,24 @@ def _lk_second(t, pos, c, cls, nbr, b, dn, g1, r_lo, r_hi, fixed_lo, fixed_hi):
 
 
 @nb.njit(cache=True, inline="always")  # hot
+def _two_opt_span(t, cls, i, j, direction, fixed_lo, fixed_hi):
+    """The 2-opt move that joins t[i] to t[j] on side `direction` (0: the edge after
+    t[i], 1: the one before) reverses t[p1+1..p2]; dn is the node beside t[j] on that
+    side. Returns (dn, p1, p2), p1 = -1 where the reversal would leave the movable
+    range or span two priority classes."""
+    n = t.shape[0]
+    if direction == 0:
+        dn = t[(j + 1) % n]
+        p1, p2 = (i, j) if j > i else (j, i)
+    else:
+        dn = t[j - 1] if j > 0 else t[n - 1]
+        p1, p2 = (i - 1, j - 1) if j > i else (j - 1, i - 1)
+    if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[t[p1 + 1]] != cls[t[p2]]:
+        return dn, -1, -1
+    return dn, p1, p2
+
+
+@nb.njit(cache=True, inline="always")  # hot
 def _try_lk3(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     """Sequential 3-opt move with reversals at node a (the `_try_two_opt` move that
     alone loses, completed by `_lk_second`): covers the 3-opt reconnections that
@@ -474,14 +492,8 @@ def _try_lk3(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
             cc = nbr[a, q]
             if cc < 0 or c[a, cc] >= dab:
                 break
-            j = pos[cc]
-            if direction == 0:
-                dn = t[(j + 1) % n]
-                p1, p2 = (i, j) if j > i else (j, i)
-            else:
-                dn = t[j - 1] if j > 0 else t[n - 1]
-                p1, p2 = (i - 1, j - 1) if j > i else (j - 1, i - 1)
-            if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[t[p1 + 1]] != cls[t[p2]]:
+            dn, p1, p2 = _two_opt_span(t, cls, i, pos[cc], direction, fixed_lo, fixed_hi)
+            if p1 < 0:
                 continue
             g1 = dab - c[a, cc] + c[cc, dn]
             gain, P, Q = _lk_second(t, pos, c, cls, nbr, b, dn, g1, p1 + 1, p2, fixed_lo, fixed_hi)
@@ -560,14 +572,8 @@ def _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
             cc = nbr[a, q]
             if cc < 0 or c[a, cc] >= dab:  # sorted lists: no later candidate can gain
                 break
-            j = pos[cc]  # the move reverses t[p1+1..p2]; dn follows cc on this side
-            if direction == 0:
-                dn = t[(j + 1) % n]
-                p1, p2 = (i, j) if j > i else (j, i)
-            else:
-                dn = t[j - 1] if j > 0 else t[n - 1]
-                p1, p2 = (i - 1, j - 1) if j > i else (j - 1, i - 1)
-            if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[t[p1 + 1]] != cls[t[p2]]:
+            dn, p1, p2 = _two_opt_span(t, cls, i, pos[cc], direction, fixed_lo, fixed_hi)
+            if p1 < 0:
                 continue
             gain = dab + c[cc, dn] - c[a, cc] - c[b, dn]
             if gain > GAIN_EPS:

@@ -35,7 +35,8 @@ from pathlib import Path
 
 import pytest
 
-from gcs.netns import Topology, ip as _ip, refused
+from gcs.netns import Topology, ip as _ip
+from tests.netns_required import require_netns
 
 REPO = Path(__file__).resolve().parents[1]
 PORT = 7447
@@ -56,11 +57,7 @@ GLITCH_S = 0.25
 
 @pytest.fixture
 def topology():
-    why = refused(TOPOLOGY.tag)
-    if why is not None:
-        if os.environ.get("GCS_REQUIRE_NETNS") == "1":
-            pytest.fail(f"GCS_REQUIRE_NETNS=1 but {why}")
-        pytest.skip(why)
+    require_netns(TOPOLOGY.tag)
     try:
         TOPOLOGY.make()
         yield NAMESPACES

@@ -215,11 +215,8 @@ class _Sites:
 
     def attach(self, fleet, timeout: float = 30.0):
         """As Simulation.attach in wall-clock mode, for the vehicles of every site."""
-        from gcs.clocks import WallClock
-
-        fleet.wait_for(self.ids, timeout=timeout)
-        self.clock = WallClock()
-        fleet.attach_clock(self.clock)
+        fleet.wait_for(self.ids, timeout=timeout)  # every site's vehicles
+        self.clock = self.sims[0].attach(fleet, timeout=timeout)  # the wall clock, as a Simulation attaches it
         return self.clock
 
     def stop(self) -> None:

@@ -14,6 +14,8 @@ from gcs.model.rotation import matrix_to_quat
 from gcs.ui.vehicle_marker import add_vehicle_marker
 
 TRAIL_POINTS = 400
+POSE_MESSAGES = {"position": getattr(_messages, "SetPositionMessage", None),  # looked up once
+                 "wxyz": getattr(_messages, "SetOrientationMessage", None)}
 RESOLUTION = {"position": 5e-4, "wxyz": 1e-4, "scale": 5e-4}  # what a draw can show (m, -, m)
 VEHICLE_COLORS = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (230, 159, 0)]
 
@@ -37,8 +39,7 @@ def set_pose(handle, prop: str, value: tuple) -> None:
     queue), without its cast and np.allclose (~60 us a set; a page of 20 vehicles sets
     ~5000 a second). viser 1.x internals: when they are not there, the public setter."""
     impl = getattr(handle, "_impl", None)
-    make = {"position": getattr(_messages, "SetPositionMessage", None),
-            "wxyz": getattr(_messages, "SetOrientationMessage", None)}[prop]
+    make = POSE_MESSAGES[prop]
     queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
     if make is None or queue is None or getattr(impl, "removed", True):
         setattr(handle, prop, value)  # viser's own path (and its error on a removed node)

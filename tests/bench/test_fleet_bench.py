@@ -40,13 +40,9 @@ def test_bench_fleet_across_two_site_namespaces():
     import os
     import subprocess
 
-    from gcs.netns import refused
+    from tests.netns_required import require_netns
 
-    why = refused(f"b{os.getpid() % 100000}")
-    if why is not None:
-        if os.environ.get("GCS_REQUIRE_NETNS") == "1":
-            pytest.fail(f"GCS_REQUIRE_NETNS=1 but {why}")
-        pytest.skip(why)
+    require_netns(f"b{os.getpid() % 100000}")
     before = set(subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split())
     r = fleet.run(argparse.Namespace(vehicles=2, telemetry_hz=50.0, bridge="site", no_ui=True, hosts=2))
     assert r["hosts"] == 2 and "namespaces" in r["notes"]["hosts"]

@@ -553,16 +553,40 @@ SEARCH_STATE_LEN = LK_ADDED + 2 * LK_DEPTH
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
+def _chain_pos(pos, v, ht, depth):
+    """Position of node v in the tour after the chain's first `depth` reversals
+    (recorded in ht, not applied): the steps are tried on this virtual tour, which
+    costs O(depth) per look-up where applying and undoing a reversal costs O(n)
+    (they took most of the ILS time at N = 1000, perf)."""
+    q = pos[v]
+    for k in range(depth):
+        lo, hi = ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1]
+        if lo <= q <= hi:
+            q = lo + hi - q
+    return q
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _chain_node(t, q, ht, depth):
+    """Node at position q (modulo n) of the virtual tour of `_chain_pos`."""
+    q = q % t.shape[0]
+    for k in range(depth - 1, -1, -1):
+        lo, hi = ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1]
+        if lo <= q <= hi:
+            q = lo + hi - q
+    return t[q]
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _lk_step(t, pos, c, cls, nbr, t1, t2, g, ht, depth, fixed_lo, fixed_hi, only_q):
-    """Next 2-opt step of a `_try_lk_deep` chain from the tour edge (t1, t2): add
-    (t2, t3) for a neighbour t3 of t2 while the partial gain g - c(t2, t3) stays
-    positive, remove (t3, t4), t4 beside t3 on the side that keeps one cycle, never an
-    edge this chain added; the largest c(t3, t4) - c(t2, t3) wins (lookahead).
-    only_q >= 0: only candidate only_q. Returns (t3, or -1 for none, t4, p1, p2), the
-    step being the reversal of t[p1+1..p2]."""
-    n = t.shape[0]
-    i = pos[t2]
-    direction = 0 if t[(i + 1) % n] == t1 else 1
+    """Next 2-opt step of a `_try_lk_deep` chain from the edge (t1, t2) of the virtual
+    tour after `depth` steps: add (t2, t3) for a neighbour t3 of t2 while the partial
+    gain g - c(t2, t3) stays positive, remove (t3, t4), t4 beside t3 on the side that
+    keeps one cycle, never an edge this chain added; the largest c(t3, t4) - c(t2, t3)
+    wins (lookahead). only_q >= 0: only candidate only_q. Returns (t3, or -1 for none,
+    t4, p1, p2), the step being the reversal of positions p1+1..p2 of that tour."""
+    i = _chain_pos(pos, t2, ht, depth)
+    after = _chain_node(t, i + 1, ht, depth) == t1  # t1 follows t2
     best, b3, b4, b1, b2 = -1e300, -1, -1, 0, 0
     q_lo, q_hi = (only_q, only_q + 1) if only_q >= 0 else (0, nbr.shape[1])
     for q in range(q_lo, q_hi):
@@ -571,8 +595,13 @@ def _lk_step(t, pos, c, cls, nbr, t1, t2, g, ht, depth, fixed_lo, fixed_hi, only
             break
         if t3 == t1:
             continue
-        t4, p1, p2 = _two_opt_span(t, cls, i, pos[t3], direction, fixed_lo, fixed_hi)
-        if p1 < 0 or t4 == t2:
+        j = _chain_pos(pos, t3, ht, depth)
+        t4 = _chain_node(t, j + 1 if after else j - 1, ht, depth)
+        if after:  # reversed stretch: t1..t3 (j > i) or t4..t2
+            p1, p2, e1, e2 = (i, j, t1, t3) if j > i else (j, i, t4, t2)
+        else:  # t2..t4 (j > i) or t3..t1
+            p1, p2, e1, e2 = (i - 1, j - 1, t2, t4) if j > i else (j - 1, i - 1, t3, t1)
+        if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[e1] != cls[e2] or t4 == t2:
             continue
         tabu = False
         for k in range(depth):
@@ -587,8 +616,9 @@ def _lk_step(t, pos, c, cls, nbr, t1, t2, g, ht, depth, fixed_lo, fixed_hi, only
 @nb.njit(cache=True, _nrt=False)
 def _lk_chain(a, t2, first, t, pos, c, cls, nbr, ht, fixed_lo, fixed_hi):
     """One chain of `_try_lk_deep` from the tour edge (a, t2), its first step through
-    candidate `first`: the steps are applied in place as they are chosen, then undone
-    back to the best closed tour. Returns (gain, steps kept, the last t4 kept)."""
+    candidate `first`: the steps are chosen on the virtual tour (`_chain_pos`), then
+    those up to the best closed tour applied. Returns (gain, steps kept, the last t4
+    kept)."""
     g, depth, best_gain, best_depth, best_t4 = c[a, t2], 0, 0.0, 0, -1
     while depth < LK_DEPTH:
         t3, t4, p1, p2 = _lk_step(t, pos, c, cls, nbr, a, t2, g, ht, depth, fixed_lo, fixed_hi,
@@ -596,7 +626,6 @@ def _lk_chain(a, t2, first, t, pos, c, cls, nbr, ht, fixed_lo, fixed_hi):
         if t3 < 0:
             break
         g += c[t3, t4] - c[t2, t3]
-        _reverse(t, pos, p1 + 1, p2)
         ht[LK_REVERSALS + 2 * depth], ht[LK_REVERSALS + 2 * depth + 1] = p1 + 1, p2
         ht[LK_ADDED + 2 * depth], ht[LK_ADDED + 2 * depth + 1] = t2, t3
         depth += 1
@@ -604,9 +633,8 @@ def _lk_chain(a, t2, first, t, pos, c, cls, nbr, ht, fixed_lo, fixed_hi):
         if closed_gain > best_gain + GAIN_EPS:
             best_gain, best_depth, best_t4 = closed_gain, depth, t4
         t2 = t4
-    while depth > best_depth:
-        depth -= 1
-        _reverse(t, pos, ht[LK_REVERSALS + 2 * depth], ht[LK_REVERSALS + 2 * depth + 1])
+    for k in range(best_depth):
+        _reverse(t, pos, ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1])
     return best_gain, best_depth, best_t4
 
 

@@ -151,15 +151,21 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     class a kick costs about 11 us (no boundary moves, no segment orientation), so such
     an instance gets 1.5 times the kicks, at most 2400 more; from LK_DEEP_MIN_NODES
     nodes on, where the Lin-Kernighan move makes a kick about 3.7 times as dear, 4/15
-    of that: the same time (N = 200: 960 kicks, 40 ms; N = 1000: 3413), mean gap to LKH
-    0.034 -> 0.012 % at N = 200 (50 instances), 0.26 -> 0.19 % at N = 1000 (5).
+    of that: the same time (N = 200: 960 kicks, 40 ms), mean gap to LKH 0.034 -> 0.012 %
+    at N = 200 (50 instances), 0.26 -> 0.19 % at N = 1000 (5). From
+    STRICT_ACCEPT_MIN_JOBS jobs 3/8: the chain's steps no longer cost a reversal each
+    (`tsp_kernels._chain_pos`), which saved 30 % at N = 1000 and little at N = 200;
+    N = 1000: 4800 kicks in the time of the 3413 before, mean gap to LKH 0.18 -> 0.16 %
+    (17 instances; issue 15).
     `nodes`: the ILS's (jobs, the start and an open route's end; default n_jobs + 1)."""
     base = int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
     if not one_class:
         return base
     kicks = min(3 * base // 2, base + 2400)
     deep = (n_jobs + 1 if nodes is None else nodes) >= LK_DEEP_MIN_NODES
-    return max(200, kicks * 4 // 15) if deep else kicks
+    if not deep:
+        return kicks
+    return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)
 
 
 # share of the kicks that are forced class-boundary moves when there are classes, 30 % of

@@ -578,6 +578,16 @@ def _chain_node(t, q, ht, depth):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
+def _chain_added(ht, depth, u, v):
+    """Whether the chain's first `depth` steps added the edge (u, v)."""
+    for k in range(depth):
+        x, y = ht[LK_ADDED + 2 * k], ht[LK_ADDED + 2 * k + 1]
+        if x == u and y == v or x == v and y == u:
+            return True
+    return False
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _lk_step(t, pos, c, cls, nbr, t1, t2, g, ht, depth, fixed_lo, fixed_hi, only_q):
     """Next 2-opt step of a `_try_lk_deep` chain from the edge (t1, t2) of the virtual
     tour after `depth` steps: add (t2, t3) for a neighbour t3 of t2 while the partial
@@ -603,12 +613,8 @@ def _lk_step(t, pos, c, cls, nbr, t1, t2, g, ht, depth, fixed_lo, fixed_hi, only
             p1, p2, e1, e2 = (i - 1, j - 1, t2, t4) if j > i else (j - 1, i - 1, t3, t1)
         if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[e1] != cls[e2] or t4 == t2:
             continue
-        tabu = False
-        for k in range(depth):
-            x, y = ht[LK_ADDED + 2 * k], ht[LK_ADDED + 2 * k + 1]
-            tabu |= x == t3 and y == t4 or x == t4 and y == t3
         val = c[t3, t4] - c[t2, t3]
-        if not tabu and val > best:
+        if val > best and not _chain_added(ht, depth, t3, t4):
             best, b3, b4, b1, b2 = val, t3, t4, p1, p2
     return b3, b4, b1, b2
 

@@ -296,8 +296,8 @@ def test_sequential_3opt_gain_is_exact_and_keeps_tour_valid(classes, closed):
 @pytest.mark.parametrize("classes", [False, True])
 @pytest.mark.parametrize("closed", [True, False])
 def test_lin_kernighan_move_gain_is_exact_and_a_failed_chain_changes_nothing(classes, closed):
-    # _try_lk_deep applies its 2-opt steps in place and cuts the chain back to its best
-    # closed tour: the returned gain must be the cost change, the tour a permutation
+    # _try_lk_deep tries its 2-opt steps on a virtual tour and applies those up to the
+    # chain's best closed tour: the returned gain must be the cost change, the tour a permutation
     # with the start first, the classes sorted, the fixed end in place; a chain that
     # finds nothing must leave the tour as it was (every step undone); and it must find
     # moves where neither 2-opt nor the sequential 3-opt move finds one
@@ -321,6 +321,27 @@ def test_lin_kernighan_move_gain_is_exact_and_a_failed_chain_changes_nothing(cla
                 first = False
                 _assert_move_made(gain, before, t, pos, cc, cls, fixed_hi, t_before[fixed_hi + 1:])
     assert moves >= 3 and beyond_3opt >= 1, (moves, beyond_3opt)
+
+
+def test_chain_virtual_tour_matches_the_reversals_applied():
+    # the Lin-Kernighan chain looks positions and nodes up through its recorded
+    # reversals instead of applying them: after each of 10 random reversals (nested,
+    # disjoint, covering the ends) every look-up must equal the tour with them applied
+    rng = np.random.default_rng(5)
+    n = 60
+    t = rng.permutation(n).astype(np.int64)
+    pos = np.empty_like(t)
+    pos[t] = np.arange(n)
+    ht = np.zeros(tk.SEARCH_STATE_LEN, np.int64)
+    real, real_pos = t.copy(), pos.copy()
+    spans = [(0, n - 1), (1, 2), (5, 40), (10, 20), (41, 59)] + [tuple(sorted(rng.choice(n, 2, replace=False)))
+                                                                  for _ in range(tk.LK_DEPTH - 5)]
+    for depth, (lo, hi) in enumerate(spans, start=1):
+        ht[tk.LK_REVERSALS + 2 * (depth - 1)], ht[tk.LK_REVERSALS + 2 * depth - 1] = lo, hi
+        tk._reverse(real, real_pos, lo, hi)
+        assert [tk._chain_pos(pos, v, ht, depth) for v in range(n)] == list(real_pos)
+        assert [tk._chain_node(t, q, ht, depth) for q in range(-1, n + 1)] == [real[-1], *real, real[0]]
+    assert np.array_equal(t[pos], np.arange(n))  # the tour itself untouched
 
 
 def test_nearest_selection_matches_a_full_sort():

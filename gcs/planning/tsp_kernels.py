@@ -423,18 +423,21 @@ def _rotate_left(t, pos, lo, hi, m):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
+def _reflect(q, r_lo, r_hi):
+    """Position q after positions r_lo..r_hi are reversed (the reversal is its own inverse)."""
+    return r_lo + r_hi - q if r_lo <= q <= r_hi else q
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _vpos(pos, v, r_lo, r_hi):
     """Position of v in the tour with t[r_lo..r_hi] reversed (not applied)."""
-    q = pos[v]
-    return r_lo + r_hi - q if r_lo <= q <= r_hi else q
+    return _reflect(pos[v], r_lo, r_hi)
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
 def _vnode(t, q, r_lo, r_hi):
     """Node at position q (modulo n) of the tour with t[r_lo..r_hi] reversed."""
-    n = t.shape[0]
-    q = q % n
-    return t[r_lo + r_hi - q] if r_lo <= q <= r_hi else t[q]
+    return t[_reflect(q % t.shape[0], r_lo, r_hi)]
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")  # called per first move: 812 -> 778 ms at N = 1000, same tours
@@ -490,15 +493,27 @@ def _two_opt_span(t, cls, i, j, direction, fixed_lo, fixed_hi):
     side. Returns (dn, p1, p2), p1 = -1 where the reversal would leave the movable
     range or span two priority classes."""
     n = t.shape[0]
-    if direction == 0:
-        dn = t[(j + 1) % n]
-        p1, p2 = (i, j) if j > i else (j, i)
-    else:
-        dn = t[j - 1] if j > 0 else t[n - 1]
-        p1, p2 = (i - 1, j - 1) if j > i else (j - 1, i - 1)
-    if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[t[p1 + 1]] != cls[t[p2]]:
+    dn = t[(j + 1) % n] if direction == 0 else t[j - 1] if j > 0 else t[n - 1]
+    p1, p2 = _reversal_span(i, j, direction == 0)
+    if not _reversal_movable(p1, p2, cls[t[p1 + 1]], cls[t[p2]], fixed_lo, fixed_hi):
         return dn, -1, -1
     return dn, p1, p2
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _reversal_span(i, j, after):
+    """The 2-opt move joining the nodes at positions i and j, breaking the edge after
+    (after) or before position i, reverses positions p1+1..p2: returns (p1, p2)."""
+    if after:
+        return (i, j) if j > i else (j, i)
+    return (i - 1, j - 1) if j > i else (j - 1, i - 1)
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _reversal_movable(p1, p2, cls_first, cls_last, fixed_lo, fixed_hi):
+    """Whether the reversal of positions p1+1..p2, whose end nodes have the classes
+    given, stays inside the movable positions and one priority class."""
+    return p1 >= 0 and p1 + 1 >= fixed_lo and p2 <= fixed_hi and p1 + 1 < p2 and cls_first == cls_last
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")  # hot
@@ -560,9 +575,7 @@ def _chain_pos(pos, v, ht, depth):
     (they took most of the ILS time at N = 1000, perf)."""
     q = pos[v]
     for k in range(depth):
-        lo, hi = ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1]
-        if lo <= q <= hi:
-            q = lo + hi - q
+        q = _reflect(q, ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1])
     return q
 
 
@@ -571,9 +584,7 @@ def _chain_node(t, q, ht, depth):
     """Node at position q (modulo n) of the virtual tour of `_chain_pos`."""
     q = q % t.shape[0]
     for k in range(depth - 1, -1, -1):
-        lo, hi = ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1]
-        if lo <= q <= hi:
-            q = lo + hi - q
+        q = _reflect(q, ht[LK_REVERSALS + 2 * k], ht[LK_REVERSALS + 2 * k + 1])
     return t[q]
 
 
@@ -607,11 +618,11 @@ def _lk_step(t, pos, c, cls, nbr, t1, t2, g, ht, depth, fixed_lo, fixed_hi, only
             continue
         j = _chain_pos(pos, t3, ht, depth)
         t4 = _chain_node(t, j + 1 if after else j - 1, ht, depth)
-        if after:  # reversed stretch: t1..t3 (j > i) or t4..t2
-            p1, p2, e1, e2 = (i, j, t1, t3) if j > i else (j, i, t4, t2)
-        else:  # t2..t4 (j > i) or t3..t1
-            p1, p2, e1, e2 = (i - 1, j - 1, t2, t4) if j > i else (j - 1, i - 1, t3, t1)
-        if p1 < 0 or p1 + 1 < fixed_lo or p2 > fixed_hi or p1 + 1 >= p2 or cls[e1] != cls[e2] or t4 == t2:
+        p1, p2 = _reversal_span(i, j, after)
+        # the reversed stretch's end nodes, known without a look-up: t1..t3 or t4..t2
+        # (t1 after t2), t2..t4 or t3..t1 (before)
+        e1, e2 = ((t1, t3) if j > i else (t4, t2)) if after else ((t2, t4) if j > i else (t3, t1))
+        if t4 == t2 or not _reversal_movable(p1, p2, cls[e1], cls[e2], fixed_lo, fixed_hi):
             continue
         val = c[t3, t4] - c[t2, t3]
         if val > best and not _chain_added(ht, depth, t3, t4):

@@ -179,14 +179,15 @@ def run(args) -> dict:
                  "times after warm-up; fast_tsp runs for the ILS's time on each instance",
         "load_average_1min": round(os.getloadavg()[0], 2),
         "ils_iterations": f"tsp.default_iterations kicks ({tsp.default_iterations(200)} at N = 200 with classes, "
-                          f"{tsp.default_iterations(200, True)} without; double bridge inside a priority segment or, with "
-                          "classes, half of them a forced class-boundary move; with one class local (three adjacent blocks of "
+                          f"{tsp.default_iterations(200, True, None, True)} without; double bridge inside a priority segment or, "
+                          "with classes, half of them a forced class-boundary move; with one class local (three adjacent blocks of "
                           "<= 200 nodes) but 1 in 16 and accepted within 0.1 mean edge of the best; then exact segment orientation by DP and "
-                          "2-opt/Or-opt/Or-3opt/boundary moves (with one class from "
-                          f"{tsp.LK_DEEP_MIN_NODES} nodes a Lin-Kernighan move, with classes from 500 nodes a sequential "
-                          "3-opt move), 10 neighbours of the own class and 8 of adjacent classes, don't-look bits; one "
-                          f"class from {tsp.STRICT_ACCEPT_MIN_JOBS} jobs accepts no worse tour beyond that slack and scans 6 alpha-nearness "
-                          "candidates per node)",
+                          "2-opt/Or-opt/Or-3opt/boundary moves (with one class and a closed tour from "
+                          f"{tsp.LK3_STEP_MIN_NODES} nodes a Lin-Kernighan step on sequential 3-opt moves, depth 12, on 6 "
+                          f"alpha-nearness candidates per node; an open one from {tsp.LK_DEEP_MIN_NODES} nodes a Lin-Kernighan "
+                          "move of 2-opt steps; with classes from 500 nodes a sequential 3-opt move), 10 neighbours of the own "
+                          "class and 8 of adjacent classes, don't-look bits; one "
+                          f"class from {tsp.STRICT_ACCEPT_MIN_JOBS} jobs accepts no worse tour beyond that slack)",
         "thesis_ga": "population 2N+60 rounded up to a multiple of 4, eps_h 0.9, eps_d 0.01, window >= 50 generations "
                      "(repaired (3.35); the printed rule stops at generation 0)",
         "rows": rows,

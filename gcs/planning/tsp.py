@@ -19,8 +19,11 @@ Solvers
   priority classes the ILS alone misses the optimum on a few percent of small
   instances, see tests), `ils` above.
 - `ils`: iterated local search, 2-opt, Or-opt and Or-3opt (segment insertion of any
-  length) moves and, with one class from `tsp_settings.LK_DEEP_MIN_NODES` nodes, a
-  Lin-Kernighan move (a chain of up to 10 2-opt steps), with classes from
+  length) moves and, with one class and a closed tour from
+  `tsp_settings.LK3_STEP_MIN_NODES` nodes, a Lin-Kernighan step of up to 12 sequential
+  3-opt moves (LKH's basis move), with one class and an open route from
+  `tsp_settings.LK_DEEP_MIN_NODES` nodes a Lin-Kernighan move (a chain of up to 10
+  2-opt steps), with classes from
   `tsp_kernels.LK3_MIN_NODES` nodes a sequential 3-opt move with reversals
   (Lin-Kernighan depth 2), inside priority segments driven by neighbour
   lists (own class and adjacent classes) with don't-look bits, plus a class-boundary
@@ -30,8 +33,8 @@ Solvers
   hybrid the thesis's Moscato reference suggests), the tour cost kept by the moves'
   gains. With one class the bridges are local (three adjacent blocks of up to 200
   nodes, one kick in 16 anywhere) and tours within a tenth of a mean edge of the best
-  are accepted (record-to-record travel); with one class and a closed tour from 500
-  nodes the moves scan alpha-nearness candidates
+  are accepted (record-to-record travel); with one class and a closed tour from
+  LK3_STEP_MIN_NODES nodes the moves scan alpha-nearness candidates
   (the 1-tree after a subgradient ascent, as LKH: `alpha_nearness`) instead of the
   nearest nodes. Kernels: `gcs.planning.tsp_kernels`.
 """
@@ -46,7 +49,7 @@ import numpy as np
 
 from gcs.kernels import load as _load_kernels
 from gcs.planning.solvers import DEFAULT_SOLVER, SOLVERS  # noqa: F401
-from gcs.planning.tsp_settings import LK_DEEP_MIN_NODES
+from gcs.planning.tsp_settings import LK3_STEP_MIN_NODES, LK_DEEP_MIN_NODES
 
 _k = _load_kernels("tsp")  # compiled ahead of time when built (make setup), else numba
 HELD_KARP_MAX_NODES = 16
@@ -149,7 +152,7 @@ def thesis_ga(
 # ------------------------------------------------- iterated local search (default)
 
 
-def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None = None) -> int:
+def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None = None, closed: bool = False) -> int:
     """Kicks of the ILS: 25 per job on small instances (the targets of issue 3), 10 per
     job plus 400 from about 27 jobs on (N = 200 with three classes then stays within
     50 ms: 41-45 ms for 2400 kicks, 17 us each; issue 15, `gcs bench tsp`). With one
@@ -161,15 +164,19 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     STRICT_ACCEPT_MIN_JOBS jobs 3/8: the chain's steps no longer cost a reversal each
     (`tsp_kernels._chain_pos`), which saved 30 % at N = 1000 and little at N = 200;
     N = 1000: 4800 kicks in the time of the 3413 before, mean gap to LKH 0.18 -> 0.16 %
-    (17 instances; issue 15).
+    (17 instances; issue 15). A closed tour from LK3_STEP_MIN_NODES nodes: a tenth of
+    `kicks`, for the LK3 step (N = 200: 358 kicks, N = 1000: 1279, about the time of the
+    kicks before; `tsp_settings`).
     `nodes`: the ILS's (jobs, the start and an open route's end; default n_jobs + 1)."""
     base = int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
     if not one_class:
         return base
     kicks = min(3 * base // 2, base + 2400)
-    deep = (n_jobs + 1 if nodes is None else nodes) >= LK_DEEP_MIN_NODES
-    if not deep:
+    nodes = n_jobs + 1 if nodes is None else nodes
+    if nodes < LK_DEEP_MIN_NODES:
         return kicks
+    if closed and nodes >= LK3_STEP_MIN_NODES:
+        return max(200, kicks // 10)
     return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)
 
 
@@ -196,7 +203,7 @@ def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=
     n = c.shape[0]
     n_jobs = np.asarray(cost).shape[0] - 1
     one_class = cls[1 : n_jobs + 1].min() == cls[1 : n_jobs + 1].max()  # the jobs' ranks (an open route's dummy is after them)
-    iters = default_iterations(n_jobs, one_class, n) if iterations is None else int(iterations)
+    iters = default_iterations(n_jobs, one_class, n, closed) if iterations is None else int(iterations)
     k_adj, kick, worse, p_bridge = _ils_settings(n_jobs, one_class, adjacent_neighbours, kick_len, accept_worse,
                                                  bridge_kicks)
     t0 = time.perf_counter()

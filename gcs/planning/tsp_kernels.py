@@ -23,7 +23,7 @@ import numba as nb
 import numpy as np
 
 from gcs.planning.alpha_nearness import ALPHA_POOL, ASCENT_ITERATIONS, alpha_candidates
-from gcs.planning.tsp_settings import LK_DEEP_MIN_NODES
+from gcs.planning.tsp_settings import LK3_STEP_MIN_NODES, LK_DEEP_MIN_NODES
 
 GAIN_EPS = 1e-10  # a move must gain more than this (rounding noise would cycle)
 OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
@@ -43,7 +43,9 @@ USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instea
 # in place of the nearest; N = 1000, with the local kicks, 11 instances: 0.126 -> 0.084 % above the
 # best seen, fast_tsp at equal time 0.024 % (5 or 8 candidates, 100 ascent steps: within noise)
 ALPHA_CANDIDATES = 6
-ALPHA_MIN_NODES = 500  # N = 200: 0.021 -> 0.026 % with them and 7 ms more (80 instances); N = 1000: see ALPHA_CANDIDATES
+# from the LK3 step's size on (with the chain of 2-opt steps alone they did worse at N = 200: 0.021 ->
+# 0.026 %, 80 instances; with the LK3 step see tsp_settings)
+ALPHA_MIN_NODES = LK3_STEP_MIN_NODES
 # Local kicks and the acceptance slack: numbers from fast_tsp's source documentation
 # (its local_search.rs: three segments of 1..200 nodes, one global kick in 16,
 # record-to-record slack 0.1 of a mean edge), measured here (issue 15): one class, N = 1000,
@@ -578,7 +580,19 @@ LK_FIRST = 2  # first-step alternatives (the later steps take the best candidate
 # chain's reversals (2 per step) and its added edges (2 per step)
 LK_REVERSALS = 4
 LK_ADDED = LK_REVERSALS + 2 * LK_DEPTH
-SEARCH_STATE_LEN = LK_ADDED + 2 * LK_DEPTH
+# then the LK3 step's flips (2 per flip, 3 flips per level), added and removed edges
+# (2 per edge, 3 edges per level)
+# The LK3 step `_try_lk3_deep` (closed tours of one class, from tsp_settings.LK3_STEP_MIN_NODES
+# nodes, in place of `_try_lk_deep`), measured at equal time (issue 15): N = 1000, 11 instances,
+# depth 5, 8, 12, 16, 50: 0.126, 0.129, 0.036, 0.063, 0.046 % above the best seen; 5 candidates
+# per level instead of 6: 0.118 %; the step before 2-opt (as fast_tsp): twice the time per kick
+USE_LK3_DEEP = True
+LK3_DEPTH = 12  # levels (sequential 3-opt moves) of one step at most
+LK3_BREADTH = 6  # candidates of t2 and of t4 a level tries
+LK3_FLIPS = LK_ADDED + 2 * LK_DEPTH
+LK3_ADDED = LK3_FLIPS + 6 * LK3_DEPTH
+LK3_REMOVED = LK3_ADDED + 6 * LK3_DEPTH
+SEARCH_STATE_LEN = LK3_REMOVED + 6 * LK3_DEPTH
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -698,6 +712,188 @@ def _try_lk_deep(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                     _push(queue, inq, ht, ht[LK_ADDED + 2 * k + 1])
                 return gain
     return 0.0
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _next(t, pos, v, fwd):
+    """The tour neighbour of v after it (fwd) or before it, cyclically."""
+    n = t.shape[0]
+    p = pos[v]
+    if fwd:
+        return t[p + 1] if p + 1 < n else t[0]
+    return t[p - 1] if p > 0 else t[n - 1]
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _on_path(pos, a, x, b, fwd, n):
+    """Whether x lies on the tour path from a to b (both included) walked forwards
+    (fwd) or backwards."""
+    if fwd:
+        return (pos[x] - pos[a]) % n <= (pos[b] - pos[a]) % n
+    return (pos[a] - pos[x]) % n <= (pos[a] - pos[b]) % n
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _flip(t, pos, a, b, c, d):
+    """2-opt move of a closed tour with its start fixed at position 0: the tour edges
+    (a, b) and (c, d), b after a and d after c in one direction, become (a, c) and
+    (b, d). Reverses the path b..c or the path d..a, whichever avoids position 0;
+    returns the positions reversed."""
+    n = t.shape[0]
+    if t[pos[a] + 1 if pos[a] + 1 < n else 0] == b:  # forwards: a b .. c d
+        s, e = pos[b], pos[c]
+        if not 1 <= s <= e:
+            s, e = pos[d], pos[a]
+    else:  # backwards: d c .. b a, i.e. forwards b a .. d c
+        s, e = pos[a], pos[d]
+        if not 1 <= s <= e:
+            s, e = pos[c], pos[b]
+    _reverse(t, pos, s, e)
+    return s, e
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _has_edge(ht, at, count, u, v):
+    """Whether the edge (u, v) is among the `count` edges listed in ht from `at`."""
+    for k in range(count):
+        x, y = ht[at + 2 * k], ht[at + 2 * k + 1]
+        if x == u and y == v or x == v and y == u:
+            return True
+    return False
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _list_edge(ht, at, count, u, v):
+    ht[at + 2 * count], ht[at + 2 * count + 1] = u, v
+    return count + 1
+
+
+@nb.njit(cache=True, _nrt=False)
+def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
+    """One level of `_try_lk3_deep`: the open edge (t1, t2) (a tour edge counted as
+    removed, g0 the gain so far) and every sequential 3-opt move from it (Lin and
+    Kernighan 1973; the cases of Helsgaun 2000, sec. 5.3): add (t2, t3), t3 a
+    candidate of t2, remove (t3, t4), t4 either tour neighbour of t3, add (t4, t5),
+    t5 a candidate of t4, remove (t5, t6) with t6 the neighbour of t5 that keeps
+    one cycle; the partial gains stay positive, no removed edge is added and no
+    added edge removed. A move that closes the tour with a gain (with (t4, t1) as a
+    2-opt move, or (t6, t1)) is returned at once; else the one of largest open gain
+    g4 that a next level could still extend (g4 above t6's nearest candidate).
+    Returns (case, closes, t3, t4, t5, t6, gain): case 0 none, 1 the 2-opt move,
+    2 two 2-opt moves (t4 before t3), 3 the pure segment swap, 4 both segments
+    reversed (t4 after t3); gain is the closed gain, or g4 when it does not close."""
+    n = t.shape[0]
+    fwd = t[pos[t1] + 1 if pos[t1] + 1 < n else 0] == t2  # walking t1 -> t2 forwards
+    best = (0, False, -1, -1, -1, -1, -1e300)
+    m = min(LK3_BREADTH, nbr.shape[1])
+    for q3 in range(m):
+        t3 = nbr[t2, q3]
+        if t3 < 0:
+            break
+        g1 = g0 - c[t2, t3]
+        if g1 <= GAIN_EPS:  # costs sorted: no later candidate gains
+            break
+        if t3 == t1 or t3 == _next(t, pos, t2, fwd) or _has_edge(ht, LK3_REMOVED, n_rem, t2, t3):
+            continue
+        for after in (False, True):
+            t4 = _next(t, pos, t3, fwd if after else not fwd)
+            if _has_edge(ht, LK3_ADDED, n_add, t3, t4):
+                continue
+            g2 = g1 + c[t3, t4]
+            if not after and g2 - c[t4, t1] > GAIN_EPS:
+                return (1, True, t3, t4, -1, -1, g2 - c[t4, t1])
+            p4 = _next(t, pos, t4, not fwd)  # before t4: after the first move t4's other neighbour
+            for q5 in range(m):
+                t5 = nbr[t4, q5]
+                if t5 < 0:
+                    break
+                g3 = g2 - c[t4, t5]
+                if g3 <= GAIN_EPS:
+                    break
+                if t5 == t3 or t5 == t1 or _has_edge(ht, LK3_REMOVED, n_rem, t4, t5):
+                    continue
+                if not after:  # t1 t2 .. t4 t3: the move t1 t4 .. t2 t3 first
+                    if t5 == p4:
+                        continue
+                    inside = _on_path(pos, t2, t5, t4, fwd, n)
+                    t6a = _next(t, pos, t5, fwd if inside else not fwd)
+                    t6b = -1
+                else:  # t1 t2 .. t3 t4: t5 on t2 .. t3, either neighbour there
+                    if not _on_path(pos, t2, t5, t3, fwd, n):
+                        continue
+                    t6a = _next(t, pos, t5, fwd) if t5 != t3 else -1
+                    t6b = _next(t, pos, t5, not fwd) if t5 != t2 else -1
+                for k in range(2):
+                    t6 = t6a if k == 0 else t6b
+                    if t6 < 0 or _has_edge(ht, LK3_ADDED, n_add, t5, t6):
+                        continue
+                    case = 2 if not after else 3 if k == 0 else 4
+                    g4 = g3 + c[t5, t6]
+                    if g4 - c[t6, t1] > GAIN_EPS:
+                        return (case, True, t3, t4, t5, t6, g4 - c[t6, t1])
+                    if g4 > best[6] and g4 - c[t6, nbr[t6, 0]] > GAIN_EPS:
+                        best = (case, False, t3, t4, t5, t6, g4)
+    return best
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _lk3_record_flip(t, pos, ht, n_flip, a, b, cc, d):
+    s, e = _flip(t, pos, a, b, cc, d)
+    ht[LK3_FLIPS + 2 * n_flip], ht[LK3_FLIPS + 2 * n_flip + 1] = s, e
+    return n_flip + 1
+
+
+@nb.njit(cache=True, _nrt=False)
+def _lk3_apply(t, pos, ht, n_flip, case, t1, t2, t3, t4, t5, t6):
+    """Make a `_lk3_level` move with 2-opt flips (recorded for the undo): t1's new
+    neighbour is t4 (case 1) or t6. Returns the flip count."""
+    if case <= 2:  # t1 t2 .. t4 t3 -> t1 t4 .. t2 t3
+        n_flip = _lk3_record_flip(t, pos, ht, n_flip, t1, t2, t4, t3)
+        if case == 2:  # t6 before t5 now
+            n_flip = _lk3_record_flip(t, pos, ht, n_flip, t1, t4, t6, t5)
+    elif case == 3:  # t1 [t2..t5][t6..t3] t4 -> t1 [t6..t3][t2..t5] t4
+        n_flip = _lk3_record_flip(t, pos, ht, n_flip, t1, t2, t3, t4)  # t1 t3..t6 t5..t2 t4
+        n_flip = _lk3_record_flip(t, pos, ht, n_flip, t1, t3, t6, t5)  # t1 t6..t3 t5..t2 t4
+        n_flip = _lk3_record_flip(t, pos, ht, n_flip, t3, t5, t2, t4)
+    else:  # t1 [t2..t6][t5..t3] t4 -> t1 [t6..t2][t3..t5] t4
+        n_flip = _lk3_record_flip(t, pos, ht, n_flip, t1, t2, t6, t5)  # t1 t6..t2 t5..t3 t4
+        n_flip = _lk3_record_flip(t, pos, ht, n_flip, t2, t5, t3, t4)
+    return n_flip
+
+
+@nb.njit(cache=True, _nrt=False)
+def _try_lk3_deep(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
+    """Lin-Kernighan step whose basis move is a sequential 3-opt move (LKH's, Helsgaun
+    2000; fast_tsp's `lk3_from`, from its documentation): from t1 = a and each tour
+    neighbour t2, up to LK3_DEPTH levels of `_lk3_level`, each applied to the tour,
+    until one closes with a gain; a step that finds none is undone. Closed tours of
+    one class only (the start stays at position 0; fixed_lo, fixed_hi, cls unused).
+    `ht` must be SEARCH_STATE_LEN long. Returns the gain (0: the tour unchanged)."""
+    n = t.shape[0]
+    for direction in range(2):
+        t2 = _next(t, pos, a, direction == 0)
+        g, n_flip, n_add, n_rem = c[a, t2], 0, 0, 0
+        for _ in range(LK3_DEPTH):
+            n_rem = _list_edge(ht, LK3_REMOVED, n_rem, a, t2)
+            case, closes, t3, t4, t5, t6, val = _lk3_level(t, pos, c, nbr, a, t2, g, ht, n_add, n_rem)
+            if case == 0:
+                break
+            n_flip = _lk3_apply(t, pos, ht, n_flip, case, a, t2, t3, t4, t5, t6)
+            n_add = _list_edge(ht, LK3_ADDED, n_add, t2, t3)
+            n_rem = _list_edge(ht, LK3_REMOVED, n_rem, t3, t4)
+            if case > 1:
+                n_add = _list_edge(ht, LK3_ADDED, n_add, t4, t5)
+                n_rem = _list_edge(ht, LK3_REMOVED, n_rem, t5, t6)
+            if closes:
+                for k in range(n_flip):
+                    _touch(ht, ht[LK3_FLIPS + 2 * k], ht[LK3_FLIPS + 2 * k + 1])
+                for k in range(2 * n_rem):  # the ends of every changed edge
+                    _push(queue, inq, ht, ht[LK3_REMOVED + k])
+                return val
+            g, t2 = val, t6
+        for k in range(n_flip - 1, -1, -1):
+            _reverse(t, pos, ht[LK3_FLIPS + 2 * k], ht[LK3_FLIPS + 2 * k + 1])
+    return 0.0
+
 
 @nb.njit(cache=True, _nrt=False, inline="always")  # hot: a call per node costs ~2x
 def _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
@@ -926,6 +1122,8 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
     one_class = _one_class(t, cls, fixed_hi)
     use_boundary = USE_BOUNDARY and not one_class
     use_deep = USE_LK_DEEP and one_class and n >= LK_DEEP_MIN_NODES and ht.shape[0] >= SEARCH_STATE_LEN
+    use_lk3_deep = use_deep and USE_LK3_DEEP and n >= LK3_STEP_MIN_NODES and fixed_lo == 1 and fixed_hi == n - 1
+    use_deep = use_deep and not use_lk3_deep
     use_lk3 = USE_LK3 and n >= LK3_MIN_NODES and not use_deep
     total = 0.0
     while ht[0] < ht[1]:
@@ -938,6 +1136,8 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
                 g = _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and USE_OR3OPT:
                 g = _try_or3opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
+            if g == 0.0 and use_lk3_deep:
+                g = _try_lk3_deep(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and use_deep:
                 g = _try_lk_deep(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and use_lk3:

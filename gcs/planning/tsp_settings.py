@@ -5,3 +5,12 @@ driver (`tsp`, which must not import numba on a cold start) read."""
 # (`tsp_kernels._try_lk_deep`) and `tsp.default_iterations` gives fewer, dearer kicks;
 # below it the ILS without the move already finds LKH's tours (N = 100, gcs bench tsp).
 LK_DEEP_MIN_NODES = 150
+
+# Nodes from which, with one job class and a closed tour, the local search takes the
+# Lin-Kernighan step on sequential 3-opt moves (`tsp_kernels._try_lk3_deep`) on
+# alpha-nearness candidates, and `tsp.default_iterations` gives a tenth of the kicks
+# (each about 4.5 times as dear; the first local optimum 1.5 % shorter at N = 1000).
+# At equal time against the chain of 2-opt steps and fast_tsp (issue 15): N = 200, 80
+# instances x 2 seeds, above the best seen 0.0181 -> 0.0104 % (fast_tsp 0.0103 %); N = 1000,
+# 17 x 2: 0.110 -> 0.058 % (fast_tsp 0.046 %)
+LK3_STEP_MIN_NODES = 150

@@ -323,6 +323,99 @@ def test_lin_kernighan_move_gain_is_exact_and_a_failed_chain_changes_nothing(cla
     assert moves >= 3 and beyond_3opt >= 1, (moves, beyond_3opt)
 
 
+def test_lk3_step_gain_is_exact_a_failed_step_changes_nothing_and_it_finds_more():
+    # _try_lk3_deep applies each level's flips and undoes a step that never closes:
+    # the returned gain must be the cost change, the tour a permutation with the
+    # start first, every changed position inside the touched range (the ILS undoes a
+    # rejected kick there only); a failed step must leave the tour as it was; and it
+    # must find moves where 2-opt, Or-opt, Or-3opt and the chain of 2-opt steps find none
+    rng = np.random.default_rng(8)
+    moves = beyond = 0
+    for _ in range(8):
+        cc, cls, n, fixed_hi, t, pos, nbr, queue, inq, ht = _move_instance(rng, 90, False, True)
+        nbr = np.ascontiguousarray(nbr[:, :6])
+        moves_before = (tk._try_two_opt, tk._try_or_opt, tk._try_or3opt, tk._try_lk_deep)
+        for _sweep in range(10):
+            while any(move(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi) > 0
+                      for a in range(n) for move in moves_before):
+                pass  # optimal for the other moves: what the step finds now they cannot
+            first = True
+            for a in rng.permutation(n):
+                before, t_before = tsp.tour_cost(t, cc), t.copy()
+                ht[2], ht[3] = n, -1
+                gain = tk._try_lk3_deep(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi)
+                if gain == 0.0:
+                    assert np.array_equal(t, t_before)
+                    continue
+                moves += 1
+                beyond += first
+                first = False
+                _assert_move_made(gain, before, t, pos, cc, cls, fixed_hi, t_before[fixed_hi + 1:])
+                changed = np.flatnonzero(t != t_before)
+                assert ht[2] <= changed.min() and changed.max() <= ht[3]
+    assert moves >= 10 and beyond >= 5, (moves, beyond)
+
+
+def _edges(t):
+    return {frozenset((int(a), int(b))) for a, b in zip(t, np.roll(t, -1))}
+
+
+@pytest.mark.parametrize("case, nodes, expected", [
+    (1, (2, 3, 7, 6, -1, -1), [0, 1, 2, 6, 5, 4, 3, 7, 8, 9, 10, 11]),  # 2-opt
+    (1, (10, 11, 2, 1, -1, -1), [0, 11, 2, 3, 4, 5, 6, 7, 8, 9, 10, 1]),  # its path over position 0
+    (2, (2, 3, 7, 6, 9, 8), [0, 1, 2, 8, 7, 3, 4, 5, 6, 9, 10, 11]),  # two 2-opt moves
+    (3, (2, 3, 8, 9, 5, 6), [0, 1, 2, 6, 7, 8, 3, 4, 5, 9, 10, 11]),  # t1 [t2..t5][t6..t3] t4
+    (3, (9, 8, 3, 2, 6, 5), [0, 1, 2, 6, 7, 8, 3, 4, 5, 9, 10, 11]),  # the same walked backwards
+    (4, (2, 3, 8, 9, 6, 5), [0, 1, 2, 5, 4, 3, 8, 7, 6, 9, 10, 11]),  # t1 [t2..t6][t5..t3] t4
+])
+def test_lk3_level_moves_make_the_tours_their_cases_name(case, nodes, expected):
+    # each case of a level, made by 2-opt flips that keep the start at position 0: the
+    # tour (as a cycle) is the reconnection its case names, and the undo journal
+    # restores the tour exactly
+    t = np.arange(12, dtype=np.int64)
+    pos = t.copy()
+    ht = np.zeros(tk.SEARCH_STATE_LEN, np.int64)
+    n_flip = tk._lk3_apply(t, pos, ht, 0, case, *nodes)
+    assert t[0] == 0 and np.array_equal(pos[t], np.arange(12))
+    assert _edges(t) == _edges(np.array(expected))
+    for k in range(n_flip - 1, -1, -1):
+        tk._reverse(t, pos, ht[tk.LK3_FLIPS + 2 * k], ht[tk.LK3_FLIPS + 2 * k + 1])
+    assert np.array_equal(t, np.arange(12))
+
+
+def _improving_2opt_or_segment_swap(t, cc):
+    """A brute-force search of every 2-opt move and every pure segment swap (the
+    3-opt move without reversals) of the closed tour t: the best gain found."""
+    n, cost, best = t.size, tsp.tour_cost(t, cc), 0.0
+    for i in range(n - 1):
+        for j in range(i + 2, n):
+            best = max(best, cost - tsp.tour_cost(np.r_[t[:i + 1], t[i + 1:j + 1][::-1], t[j + 1:]], cc))
+            for k in range(j + 1, n):
+                best = max(best, cost - tsp.tour_cost(np.r_[t[:i + 1], t[j + 1:k + 1], t[i + 1:j + 1], t[k + 1:]], cc))
+    return best
+
+
+def test_lk3_step_optimum_admits_no_improving_2opt_or_segment_swap():
+    # with every other node a candidate (7 nodes, 6 candidates) the step's first level
+    # sees every 2-opt move and every pure segment swap, and the gain criterion keeps
+    # none of them from some start (Lin and Kernighan's rotation argument): a tour on
+    # which no node gains may admit no improving such move
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        c = tsp.euclidean_cost(rng.uniform(0, 100, (7, 2)))
+        cls = np.zeros(7, np.int64)
+        nbr = np.ascontiguousarray(np.argsort(c + np.diag(np.full(7, np.inf)), axis=1)[:, :6])
+        t = np.r_[0, 1 + rng.permutation(6)].astype(np.int64)
+        pos = np.empty_like(t)
+        pos[t] = np.arange(7)
+        queue, inq, ht = np.empty(7, np.int64), np.zeros(7, np.bool_), np.zeros(tk.SEARCH_STATE_LEN, np.int64)
+        ht[2], ht[3] = 7, -1
+        for _round in range(200):
+            if not any(tk._try_lk3_deep(a, t, pos, c, cls, nbr, queue, inq, ht, 1, 6) > 0 for a in range(7)):
+                break
+        assert _improving_2opt_or_segment_swap(t, c) <= 1e-9
+
+
 def test_chain_virtual_tour_matches_the_reversals_applied():
     # the Lin-Kernighan chain looks positions and nodes up through its recorded
     # reversals instead of applying them: after each of 10 random reversals (nested,

@@ -164,9 +164,10 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     STRICT_ACCEPT_MIN_JOBS jobs 3/8: the chain's steps no longer cost a reversal each
     (`tsp_kernels._chain_pos`), which saved 30 % at N = 1000 and little at N = 200;
     N = 1000: 4800 kicks in the time of the 3413 before, mean gap to LKH 0.18 -> 0.16 %
-    (17 instances; issue 15). A closed tour from LK3_STEP_MIN_NODES nodes: a tenth of
-    `kicks`, for the LK3 step (N = 200: 358 kicks, N = 1000: 1279, about the time of the
-    kicks before; `tsp_settings`).
+    (17 instances; issue 15). A closed tour from LK3_STEP_MIN_NODES nodes: a ninth of
+    `kicks`, for the LK3 step (N = 200: 398 kicks, N = 1000: 1421, about 1.1 times the
+    time of the kicks before; N = 200, 80 instances x 2 at equal time, against fast_tsp:
+    a tenth +0.0008 %, a ninth -0.0027 %, an eighth -0.0026 %; `tsp_settings`).
     `nodes`: the ILS's (jobs, the start and an open route's end; default n_jobs + 1)."""
     base = int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
     if not one_class:
@@ -176,7 +177,7 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     if nodes < LK_DEEP_MIN_NODES:
         return kicks
     if closed and nodes >= LK3_STEP_MIN_NODES:
-        return max(200, kicks // 10)
+        return max(200, kicks // 9)
     return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)
 
 

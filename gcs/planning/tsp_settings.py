@@ -8,7 +8,7 @@ LK_DEEP_MIN_NODES = 150
 
 # Nodes from which, with one job class and a closed tour, the local search takes the
 # Lin-Kernighan step on sequential 3-opt moves (`tsp_kernels._try_lk3_deep`) on
-# alpha-nearness candidates, and `tsp.default_iterations` gives a tenth of the kicks
+# alpha-nearness candidates, and `tsp.default_iterations` gives a ninth of the kicks
 # (each about 4.5 times as dear; the first local optimum 1.5 % shorter at N = 1000).
 # At equal time against the chain of 2-opt steps and fast_tsp (issue 15): N = 200, 80
 # instances x 2 seeds, above the best seen 0.0181 -> 0.0104 % (fast_tsp 0.0103 %); N = 1000,

@@ -167,17 +167,18 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     (17 instances; issue 15). A closed tour from LK3_STEP_MIN_NODES nodes: a ninth of
     `kicks`, for the LK3 step (N = 200: 398 kicks, N = 1000: 1421, about 1.1 times the
     time of the kicks before; N = 200, 80 instances x 2 at equal time, against fast_tsp:
-    a tenth +0.0008 %, a ninth -0.0027 %, an eighth -0.0026 %; `tsp_settings`).
+    a tenth +0.0008 %, a ninth -0.0027 %, an eighth -0.0026 %; N = 100: 231 kicks in half
+    the time of the 2085 before; `tsp_settings`).
     `nodes`: the ILS's (jobs, the start and an open route's end; default n_jobs + 1)."""
     base = int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
     if not one_class:
         return base
     kicks = min(3 * base // 2, base + 2400)
     nodes = n_jobs + 1 if nodes is None else nodes
-    if nodes < LK_DEEP_MIN_NODES:
-        return kicks
     if closed and nodes >= LK3_STEP_MIN_NODES:
         return max(200, kicks // 9)
+    if nodes < LK_DEEP_MIN_NODES:
+        return kicks
     return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)
 
 

@@ -1121,9 +1121,10 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
     # the start's edges): spares a scan of every node's neighbour list
     one_class = _one_class(t, cls, fixed_hi)
     use_boundary = USE_BOUNDARY and not one_class
-    use_deep = USE_LK_DEEP and one_class and n >= LK_DEEP_MIN_NODES and ht.shape[0] >= SEARCH_STATE_LEN
-    use_lk3_deep = use_deep and USE_LK3_DEEP and n >= LK3_STEP_MIN_NODES and fixed_lo == 1 and fixed_hi == n - 1
-    use_deep = use_deep and not use_lk3_deep
+    long_state = ht.shape[0] >= SEARCH_STATE_LEN
+    use_lk3_deep = (USE_LK3_DEEP and one_class and n >= LK3_STEP_MIN_NODES and fixed_lo == 1 and fixed_hi == n - 1
+                    and long_state)
+    use_deep = USE_LK_DEEP and one_class and n >= LK_DEEP_MIN_NODES and long_state and not use_lk3_deep
     use_lk3 = USE_LK3 and n >= LK3_MIN_NODES and not use_deep
     total = 0.0
     while ht[0] < ht[1]:

@@ -12,5 +12,7 @@ LK_DEEP_MIN_NODES = 150
 # (each about 4.5 times as dear; the first local optimum 1.5 % shorter at N = 1000).
 # At equal time against the chain of 2-opt steps and fast_tsp (issue 15): N = 200, 80
 # instances x 2 seeds, above the best seen 0.0181 -> 0.0104 % (fast_tsp 0.0103 %); N = 1000,
-# 17 x 2: 0.110 -> 0.058 % (fast_tsp 0.046 %)
-LK3_STEP_MIN_NODES = 150
+# 17 x 2: 0.110 -> 0.058 % (fast_tsp 0.046 %). N = 100 (below LK_DEEP_MIN_NODES, 50 x 3):
+# 0.0031 % above the best seen in 54 ms before, 0.0001 % in 27 ms (fast_tsp at that time
+# 0.0000 %); N = 50 and 30: the same tours' quality (optimal) in the same or less time
+LK3_STEP_MIN_NODES = 50

@@ -157,7 +157,8 @@ def test_alpha_candidates_only_for_one_class_closed_tours_of_the_lin_kernighan_s
     t = np.arange(n, dtype=np.int64)
     assert tk._uses_alpha(t, one, n - 1)
     assert not tk._uses_alpha(t, one, n - 2)  # an open route (its dummy end fixed last)
-    assert not tk._uses_alpha(t[:100], one[:100], 99)
+    m = tk.ALPHA_MIN_NODES - 1
+    assert not tk._uses_alpha(t[:m], one[:m], m - 1)
     # three classes where node 1 and node n-1 are of the same class: the test must read
     # the class-sorted tour, not the node numbers (a bug that cost 0.2 % at N = 200)
     cls = np.r_[0, np.tile([2, 1, 3], n // 3 + 1)[: n - 2], 2].astype(np.int64)

@@ -580,8 +580,6 @@ LK_FIRST = 2  # first-step alternatives (the later steps take the best candidate
 # chain's reversals (2 per step) and its added edges (2 per step)
 LK_REVERSALS = 4
 LK_ADDED = LK_REVERSALS + 2 * LK_DEPTH
-# then the LK3 step's flips (2 per flip, 3 flips per level), added and removed edges
-# (2 per edge, 3 edges per level)
 # The LK3 step `_try_lk3_deep` (closed tours of one class, from tsp_settings.LK3_STEP_MIN_NODES
 # nodes, in place of `_try_lk_deep`), measured at equal time (issue 15): N = 1000, 11 instances,
 # depth 5, 8, 12, 16, 50: 0.126, 0.129, 0.036, 0.063, 0.046 % above the best seen; 5 candidates
@@ -589,6 +587,8 @@ LK_ADDED = LK_REVERSALS + 2 * LK_DEPTH
 USE_LK3_DEEP = True
 LK3_DEPTH = 12  # levels (sequential 3-opt moves) of one step at most
 LK3_BREADTH = 6  # candidates of t2 and of t4 a level tries
+# then in `ht` the LK3 step's flips (2 per flip, 3 flips per level), its added and
+# removed edges (2 per edge, 3 edges per level)
 LK3_FLIPS = LK_ADDED + 2 * LK_DEPTH
 LK3_ADDED = LK3_FLIPS + 6 * LK3_DEPTH
 LK3_REMOVED = LK3_ADDED + 6 * LK3_DEPTH
@@ -713,6 +713,7 @@ def _try_lk_deep(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
                 return gain
     return 0.0
 
+
 @nb.njit(cache=True, _nrt=False, inline="always")
 def _next(t, pos, v, fwd):
     """The tour neighbour of v after it (fwd) or before it, cyclically."""
@@ -771,7 +772,7 @@ def _list_edge(ht, at, count, u, v):
 def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
     """One level of `_try_lk3_deep`: the open edge (t1, t2) (a tour edge counted as
     removed, g0 the gain so far) and every sequential 3-opt move from it (Lin and
-    Kernighan 1973; the cases of Helsgaun 2000, sec. 5.3): add (t2, t3), t3 a
+    Kernighan 1973; LKH's basis move, Helsgaun 2000, of depth 3): add (t2, t3), t3 a
     candidate of t2, remove (t3, t4), t4 either tour neighbour of t3, add (t4, t5),
     t5 a candidate of t4, remove (t5, t6) with t6 the neighbour of t5 that keeps
     one cycle; the partial gains stay positive, no removed edge is added and no

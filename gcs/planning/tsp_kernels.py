@@ -617,13 +617,19 @@ def _chain_node(t, q, ht, depth):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def _chain_added(ht, depth, u, v):
-    """Whether the chain's first `depth` steps added the edge (u, v)."""
-    for k in range(depth):
-        x, y = ht[LK_ADDED + 2 * k], ht[LK_ADDED + 2 * k + 1]
+def _has_edge(ht, at, count, u, v):
+    """Whether the edge (u, v) is among the `count` edges listed in ht from `at`."""
+    for k in range(count):
+        x, y = ht[at + 2 * k], ht[at + 2 * k + 1]
         if x == u and y == v or x == v and y == u:
             return True
     return False
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _chain_added(ht, depth, u, v):
+    """Whether the chain's first `depth` steps added the edge (u, v)."""
+    return _has_edge(ht, LK_ADDED, depth, u, v)
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -739,8 +745,7 @@ def _flip(t, pos, a, b, c, d):
     (a, b) and (c, d), b after a and d after c in one direction, become (a, c) and
     (b, d). Reverses the path b..c or the path d..a, whichever avoids position 0;
     returns the positions reversed."""
-    n = t.shape[0]
-    if t[pos[a] + 1 if pos[a] + 1 < n else 0] == b:  # forwards: a b .. c d
+    if _next(t, pos, a, True) == b:  # forwards: a b .. c d
         s, e = pos[b], pos[c]
         if not 1 <= s <= e:
             s, e = pos[d], pos[a]
@@ -750,16 +755,6 @@ def _flip(t, pos, a, b, c, d):
             s, e = pos[c], pos[b]
     _reverse(t, pos, s, e)
     return s, e
-
-
-@nb.njit(cache=True, _nrt=False, inline="always")
-def _has_edge(ht, at, count, u, v):
-    """Whether the edge (u, v) is among the `count` edges listed in ht from `at`."""
-    for k in range(count):
-        x, y = ht[at + 2 * k], ht[at + 2 * k + 1]
-        if x == u and y == v or x == v and y == u:
-            return True
-    return False
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -783,7 +778,7 @@ def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
     2 two 2-opt moves (t4 before t3), 3 the pure segment swap, 4 both segments
     reversed (t4 after t3); gain is the closed gain, or g4 when it does not close."""
     n = t.shape[0]
-    fwd = t[pos[t1] + 1 if pos[t1] + 1 < n else 0] == t2  # walking t1 -> t2 forwards
+    fwd = _next(t, pos, t1, True) == t2  # walking t1 -> t2 forwards
     best = (0, False, -1, -1, -1, -1, -1e300)
     m = min(LK3_BREADTH, nbr.shape[1])
     for q3 in range(m):

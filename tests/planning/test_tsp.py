@@ -293,6 +293,25 @@ def test_sequential_3opt_gain_is_exact_and_keeps_tour_valid(classes, closed):
     assert moves >= 10 and after_2opt >= 5, (moves, after_2opt)
 
 
+def _try_at_every_node(move, rng, cc, cls, n, fixed_hi, t, pos, nbr, queue, inq, ht):
+    """Try `move` at every node in a random order: a try that finds nothing must leave
+    the tour as it was, a move made must pass `_assert_move_made` and change positions
+    inside the touched range only. Returns the number of moves made."""
+    made = 0
+    for a in rng.permutation(n):
+        before, t_before = tsp.tour_cost(t, cc), t.copy()
+        ht[2], ht[3] = n, -1
+        gain = move(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi)
+        if gain == 0.0:
+            assert np.array_equal(t, t_before)
+            continue
+        made += 1
+        _assert_move_made(gain, before, t, pos, cc, cls, fixed_hi, t_before[fixed_hi + 1:])
+        changed = np.flatnonzero(t != t_before)
+        assert ht[2] <= changed.min() and changed.max() <= ht[3]
+    return made
+
+
 @pytest.mark.parametrize("classes", [False, True])
 @pytest.mark.parametrize("closed", [True, False])
 def test_lin_kernighan_move_gain_is_exact_and_a_failed_chain_changes_nothing(classes, closed):
@@ -309,17 +328,9 @@ def test_lin_kernighan_move_gain_is_exact_and_a_failed_chain_changes_nothing(cla
             while any(tk._try_two_opt(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi) > 0 or
                       tk._try_lk3(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi) > 0 for a in range(n)):
                 pass  # 2-opt and 3-opt optimal: what the chain finds now needs depth 3 or more
-            first = True
-            for a in rng.permutation(n):
-                before, t_before = tsp.tour_cost(t, cc), t.copy()
-                gain = tk._try_lk_deep(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi)
-                if gain == 0.0:
-                    assert np.array_equal(t, t_before)
-                    continue
-                moves += 1
-                beyond_3opt += first
-                first = False
-                _assert_move_made(gain, before, t, pos, cc, cls, fixed_hi, t_before[fixed_hi + 1:])
+            made = _try_at_every_node(tk._try_lk_deep, rng, cc, cls, n, fixed_hi, t, pos, nbr, queue, inq, ht)
+            moves += made
+            beyond_3opt += made > 0
     assert moves >= 3 and beyond_3opt >= 1, (moves, beyond_3opt)
 
 
@@ -339,20 +350,9 @@ def test_lk3_step_gain_is_exact_a_failed_step_changes_nothing_and_it_finds_more(
             while any(move(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi) > 0
                       for a in range(n) for move in moves_before):
                 pass  # optimal for the other moves: what the step finds now they cannot
-            first = True
-            for a in rng.permutation(n):
-                before, t_before = tsp.tour_cost(t, cc), t.copy()
-                ht[2], ht[3] = n, -1
-                gain = tk._try_lk3_deep(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi)
-                if gain == 0.0:
-                    assert np.array_equal(t, t_before)
-                    continue
-                moves += 1
-                beyond += first
-                first = False
-                _assert_move_made(gain, before, t, pos, cc, cls, fixed_hi, t_before[fixed_hi + 1:])
-                changed = np.flatnonzero(t != t_before)
-                assert ht[2] <= changed.min() and changed.max() <= ht[3]
+            made = _try_at_every_node(tk._try_lk3_deep, rng, cc, cls, n, fixed_hi, t, pos, nbr, queue, inq, ht)
+            moves += made
+            beyond += made > 0
     assert moves >= 10 and beyond >= 5, (moves, beyond)
 
 

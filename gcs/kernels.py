@@ -28,6 +28,8 @@ GROUPS = {
         "held_karp": ("_held_karp", "Tuple((i8[::1], f8))(f8[:, ::1], i8[::1], b1)"),
         "thesis_ga": ("_thesis_ga", "Tuple((i8[::1], f8, i8))(f8[:, ::1], i8[::1], i8, i8, f8, f8, i8, i8)"),
         "ils": ("_ils", "Tuple((i8[::1], f8))(f8[:, ::1], i8[::1], i8, i8, i8, i8, i8, i8, f8, f8, i8, f8, f8)"),
+        "ils_penalised": ("_ils_penalised",
+                          "Tuple((i8[::1], f8))(f8[:, ::1], i8[::1], i8, i8, i8, i8, i8, i8, f8, f8, i8, f8, f8)"),
     }),
     "flatness": ("gcs.flatness_kernel", {
         "flat_kernel": ("flat_kernel", "Tuple((f8[:, :, ::1], f8[:, ::1], f8[:, ::1], f8[:, ::1], f8[:, ::1], "

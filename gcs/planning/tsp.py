@@ -36,7 +36,12 @@ Solvers
   are accepted (record-to-record travel); with one class and a closed tour from
   LK3_STEP_MIN_NODES nodes the moves scan alpha-nearness candidates
   (the 1-tree after a subgradient ascent, as LKH: `alpha_nearness`) instead of the
-  nearest nodes. Kernels: `gcs.planning.tsp_kernels`.
+  nearest nodes. A closed tour with classes from LK3_STEP_MIN_NODES nodes is solved as a
+  tour of one class on penalised costs (a large constant on every edge between
+  classes, more between classes that may not follow each other; the clustered TSP's
+  transformation, Chisman 1975: `tsp_kernels._ils_penalised`), so that its class
+  boundaries are edges like any other for the Lin-Kernighan step.
+  Kernels: `gcs.planning.tsp_kernels`.
 """
 
 from __future__ import annotations
@@ -169,17 +174,32 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     time of the kicks before; N = 200, 80 instances x 2 at equal time, against fast_tsp:
     a tenth +0.0008 %, a ninth -0.0027 %, an eighth -0.0026 %; N = 100: 231 kicks in half
     the time of the 2085 before; `tsp_settings`).
+    A closed tour with classes from LK3_STEP_MIN_NODES nodes, solved as one class on
+    penalised costs (`uses_penalties`): a quarter of that ninth (N = 200: 99 kicks,
+    about 40 ms; `PENALISED_KICKS`).
     `nodes`: the ILS's (jobs, the start and an open route's end; default n_jobs + 1)."""
     base = int(max(200, min(25 * n_jobs, 10 * n_jobs + 400)))
-    if not one_class:
-        return base
     kicks = min(3 * base // 2, base + 2400)
     nodes = n_jobs + 1 if nodes is None else nodes
+    if uses_penalties(one_class, nodes, closed):
+        return max(PENALISED_MIN_KICKS, int(kicks // 9 * PENALISED_KICKS))
+    if not one_class:
+        return base
     if closed and nodes >= LK3_STEP_MIN_NODES:
         return max(200, kicks // 9)
     if nodes < LK_DEEP_MIN_NODES:
         return kicks
     return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)
+
+
+PENALISED_KICKS = 0.25
+PENALISED_MIN_KICKS = 100
+
+
+def uses_penalties(one_class: bool, nodes: int, closed: bool) -> bool:
+    """Whether the ILS solves the instance as one class on penalised costs
+    (`tsp_kernels._ils_penalised`): closed tours with classes from LK3_STEP_MIN_NODES nodes."""
+    return closed and not one_class and nodes >= LK3_STEP_MIN_NODES
 
 
 # share of the kicks that are forced class-boundary moves when there are classes, 30 % of
@@ -206,15 +226,17 @@ def ils(cost, priorities=None, closed=True, seed=0, iterations=None, neighbours=
     n_jobs = np.asarray(cost).shape[0] - 1
     one_class = cls[1 : n_jobs + 1].min() == cls[1 : n_jobs + 1].max()  # the jobs' ranks (an open route's dummy is after them)
     iters = default_iterations(n_jobs, one_class, n, closed) if iterations is None else int(iterations)
-    k_adj, kick, worse, p_bridge = _ils_settings(n_jobs, one_class, adjacent_neighbours, kick_len, accept_worse,
-                                                 bridge_kicks)
+    penalised = uses_penalties(one_class, n, closed)
+    k_adj, kick, worse, p_bridge = _ils_settings(n_jobs, one_class or penalised, adjacent_neighbours, kick_len,
+                                                 accept_worse, bridge_kicks)
     t0 = time.perf_counter()
     if n_jobs <= 2 and closed or n_jobs <= 1:
         t = _initial_sorted(cls)
     else:
         fixed_hi = n - 1 if closed else n - 2
         p_bd = BOUNDARY_KICKS if boundary_kicks is None else float(boundary_kicks)
-        t, _ = _k.ils(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER,
+        kernel = _k.ils_penalised if penalised else _k.ils
+        t, _ = kernel(c, cls, iters, int(seed), int(neighbours), k_adj, fixed_hi, kick, worse, 0.02, RESTART_AFTER,
                       p_bridge, p_bd)
     ms = (time.perf_counter() - t0) * 1e3
     return _result(t, c, cls, closed, "ils", ms)

@@ -980,6 +980,8 @@ def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
     i = pos[a]
     for L in range(1, OR_OPT_MAX + 1):
         for side in range(2):
+            if side == 1 and L == 1:  # the one-node segment of side 0 again
+                continue
             s, e = (i, i + L - 1) if side == 0 else (i - L + 1, i)
             if s < fixed_lo or e > fixed_hi or s < 1 or cls[t[e]] != cls[t[s]]:
                 continue
@@ -987,7 +989,7 @@ def _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi):
             remove_gain = c[pv, s0] + c[e0, nx] - c[pv, nx]
             if remove_gain <= GAIN_EPS:
                 continue
-            for end in range(2):  # candidates of s0, then of e0
+            for end in range(2 if L > 1 else 1):  # candidates of s0, then of e0 (for one node the same moves)
                 anchor = s0 if end == 0 else e0
                 for q in range(nbr.shape[1]):
                     cc = nbr[anchor, q]
@@ -1104,8 +1106,27 @@ def _boundary_kick(t, pos, c, cls, nbr, seg_end, cand, fixed_hi, queue, inq, ht)
     return True, best
 
 
+@nb.njit(cache=True)
+def _other_class(nbr, cls):
+    """Each node's candidates of another class than its own, in nbr's order, -1
+    padded: the only ones a class-boundary move can use (`_try_boundary` on these
+    instead of all of nbr: the same moves, three classes at N = 200 13 % faster)."""
+    n, k = nbr.shape
+    out = np.full((n, k), -1, np.int64)
+    for a in range(n):
+        m = 0
+        for q in range(k):
+            w = nbr[a, q]
+            if w < 0:
+                break
+            if cls[w] != cls[a]:
+                out[a, m] = w
+                m += 1
+    return out
+
+
 @nb.njit(cache=True, _nrt=False)
-def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi):
+def _local_search(t, pos, c, cls, nbr, other, seg_end, queue, inq, ht, fixed_lo, fixed_hi):
     """2-opt, Or-opt, Or-3opt, and with one class from LK_DEEP_MIN_NODES nodes the
     Lin-Kernighan move (with classes from LK3_MIN_NODES the sequential 3-opt move and
     always the class-boundary move) inside priority segments, neighbour lists, don't-look
@@ -1123,11 +1144,13 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
     use_deep = USE_LK_DEEP and one_class and n >= LK_DEEP_MIN_NODES and long_state and not use_lk3_deep
     use_lk3 = USE_LK3 and n >= LK3_MIN_NODES and not use_deep
     total = 0.0
-    while ht[0] < ht[1]:
+    budget = LS_MOVES_PER_NODE * n
+    while ht[0] < ht[1] and budget > 0:
         a = queue[ht[0] % n]
         ht[0] += 1
         inq[a] = False
-        while True:
+        while budget > 0:
+            budget -= 1
             g = _try_two_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0:
                 g = _try_or_opt(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
@@ -1140,7 +1163,7 @@ def _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_
             if g == 0.0 and use_lk3:
                 g = _try_lk3(a, t, pos, c, cls, nbr, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0 and use_boundary:
-                g = _try_boundary(a, t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_lo, fixed_hi)
+                g = _try_boundary(a, t, pos, c, cls, other, seg_end, queue, inq, ht, fixed_lo, fixed_hi)
             if g == 0.0:
                 break
             total += g
@@ -1333,7 +1356,7 @@ def _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht):
 
 
 @nb.njit(cache=True, _nrt=False)
-def _repair(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_hi, seg_lo, seg_hi, dp_cost, dp_arg):
+def _repair(t, pos, c, cls, nbr, other, seg_end, queue, inq, ht, fixed_hi, seg_lo, seg_hi, dp_cost, dp_arg):
     """Local search after a kick, alternating with the exact segment orientation DP
     (scratch dp_cost, dp_arg) until neither improves. Returns the total gain."""
     n_seg = seg_lo.shape[0]
@@ -1344,14 +1367,14 @@ def _repair(t, pos, c, cls, nbr, seg_end, queue, inq, ht, fixed_hi, seg_lo, seg_
             _touch(ht, seg_lo[0], seg_hi[n_seg - 1])
         gain += g
         _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht)
-    gain += _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, 1, fixed_hi)
-    while n_seg > 1:
+    gain += _local_search(t, pos, c, cls, nbr, other, seg_end, queue, inq, ht, 1, fixed_hi)
+    for _ in range(REPAIR_ROUNDS if n_seg > 1 else 0):
         g = _orient_segments(t, pos, c, seg_lo, seg_hi, n_seg, dp_cost, dp_arg)
         if g == 0.0:
             break
         _touch(ht, seg_lo[0], seg_hi[n_seg - 1])
         _push_segment_ends(t, seg_lo, seg_hi, queue, inq, ht)
-        gain += g + _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, 1, fixed_hi)
+        gain += g + _local_search(t, pos, c, cls, nbr, other, seg_end, queue, inq, ht, 1, fixed_hi)
     return gain
 
 
@@ -1373,19 +1396,80 @@ def _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_w
     """`_ils_core` on the nodes renumbered along the nearest-neighbour tour (node 0
     stays 0, classes stay sorted): near nodes then have near numbers, so the costs a
     move reads lie in few cache lines of c (8 MB at N = 1000, beyond the caches)."""
+    return _ils_renumbered(c, cls, cls, 0.0, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol,
+                           restart_after, p_bridge, p_boundary)
+
+
+@nb.njit(cache=True)
+def _ils_renumbered(c, cls, near_cls, offset, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol,
+                    restart_after, p_bridge, p_boundary):
+    """`_ils`, with `_ils_core`'s near_cls and offset (see there)."""
     n = c.shape[0]
     if n < RENUMBER_MIN:
-        return _ils_core(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol,
-                         restart_after, p_bridge, p_boundary)
-    perm = _nearest_neighbour_start(c, cls)  # perm[0] = 0; an open route's dummy stays last
+        return _ils_core(c, cls, near_cls, offset, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse,
+                         worse_tol, restart_after, p_bridge, p_boundary)
+    perm = _nearest_neighbour_start(c, near_cls)  # perm[0] = 0; an open route's dummy stays last
     c2 = np.empty((n, n))
     for a in range(n):
         ra = c[perm[a]]
         for b in range(n):
             c2[a, b] = ra[perm[b]]
-    t2, best = _ils_core(c2, cls[perm], iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol,
-                         restart_after, p_bridge, p_boundary)
+    t2, best = _ils_core(c2, cls[perm], near_cls[perm], offset, iters, seed, k_nbr, k_adj, fixed_hi, kick_len,
+                         accept_worse, worse_tol, restart_after, p_bridge, p_boundary)
     return perm[t2], best
+
+
+# Bounds of the repair: rounds of the orientation DP and local search, and the
+# node visits and moves of one local search (per node). Far above what a search takes
+# (a few moves per kick, about n for the first tour); they end a search that the
+# rounding of costs near tsp.BIG (blocked edges) lets cycle
+REPAIR_ROUNDS = 20
+LS_MOVES_PER_NODE = 100
+PENALTY_MAX_TOUR = 1e200  # a nearest-neighbour tour dearer than this crosses blocked edges (tsp.BIG)
+
+
+@nb.njit(cache=True)
+def _penalised_costs(c, cls, m):
+    """The costs of `_ils_penalised`: c, plus m on an edge between adjacent classes
+    (k and k + 1, the last class and the start's class 0), plus 3 m between any others."""
+    n = c.shape[0]
+    top = cls.max()
+    cp = np.empty((n, n))
+    for a in range(n):
+        for b in range(n):
+            d = abs(cls[a] - cls[b])
+            cp[a, b] = c[a, b] if d == 0 else c[a, b] + m if (d == 1 or d == top) else c[a, b] + 3.0 * m
+    return cp
+
+
+@nb.njit(cache=True)
+def _ils_penalised(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02,
+                   restart_after=100, p_bridge=0.0, p_boundary=0.0):
+    """A closed tour with job classes 1..K as a tour of one class (`_ils` with its
+    Lin-Kernighan step and alpha candidates) on penalised costs (`_penalised_costs`;
+    the clustered TSP's transformation, Chisman 1975), m twice the cost r of the
+    class-sorted nearest-neighbour tour, the search's first tour. A class-ordered
+    tour crosses K + 1 class edges, each between adjacent classes: (K + 1) m. Any
+    other crosses K + 2 or more (a class in two runs), or a 3 m edge and K others: it
+    costs at least (K + 2) m, more than every tour the search keeps (from the first
+    on, no dearer than (K + 1) m + r plus the 2 % of r that a worse tour may add), so
+    the tours stay class-ordered, and the class boundaries are edges like any other
+    for every move. The tour is turned so that class 1 comes first. Three classes, N = 200, 80 instances x 2 seeds, mean gap
+    to LKH-with-penalties at equal time (about 45 ms): 0.086 % with the class-boundary
+    moves (`_ils`), 0.008 % (issue 15). Falls back to `_ils` when that tour crosses
+    blocked edges (m too large to add)."""
+    n = c.shape[0]
+    m = 2.0 * tour_cost(_nearest_neighbour_start(c, cls), c)
+    if not m < PENALTY_MAX_TOUR:
+        return _ils(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol, restart_after,
+                    p_bridge, p_boundary)
+    one = np.ones(n, np.int64)
+    one[0] = 0
+    t, _ = _ils_renumbered(_penalised_costs(c, cls, m), one, cls, (cls.max() + 1) * m, iters, seed, k_nbr, k_adj,
+                           fixed_hi, kick_len, accept_worse, worse_tol, restart_after, p_bridge, p_boundary)
+    if cls[t[1]] > cls[t[n - 1]]:
+        t[1:] = t[1:][::-1].copy()
+    return t, tour_cost(t, c)
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -1397,18 +1481,22 @@ def _uses_alpha(t, cls, fixed_hi):
 
 
 @nb.njit(cache=True)
-def _ils_core(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02, restart_after=100, p_bridge=0.0, p_boundary=0.0):
+def _ils_core(c, cls, near_cls, offset, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol, restart_after, p_bridge, p_boundary):
     """Iterated local search: kick (with classes, with probability p_boundary one or
     two forced class-boundary moves; else a double bridge inside a priority
     segment, or with probability 1 - p_bridge a segment swap or reversal), repair,
     accept improvements, ties and, with a small probability, slightly worse tours
     (escapes the small funnels of tiny instances); restart from the best after a
-    stall of `restart_after` kicks."""
+    stall of `restart_after` kicks. near_cls: the classes the neighbour lists and the
+    first tour are drawn by (cls, or the real classes of `_ils_penalised`); offset:
+    the part of every tour's cost that the acceptance of worse tours leaves out
+    (the penalties of `_ils_penalised`, else 0)."""
     np.random.seed(seed)
     n = c.shape[0]
-    nbr = _neighbours(c, cls, k_nbr, k_adj)
-    t = _nearest_neighbour_start(c, cls)
+    nbr = _neighbours(c, near_cls, k_nbr, k_adj)
+    t = _nearest_neighbour_start(c, near_cls)
     seg_end = _seg_bounds(cls, t)[1]  # fixed: every move keeps the class order
+    other = _other_class(nbr, cls)
     pos = np.empty(n, np.int64)
     pos[t] = np.arange(n)
     queue = np.empty(n, np.int64)
@@ -1416,14 +1504,15 @@ def _ils_core(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, acc
     ht = np.zeros(SEARCH_STATE_LEN, np.int64)  # queue head, tail; touched positions lo, hi; LK scratch
     for p in range(n):
         _push(queue, inq, ht, t[p])
-    _local_search(t, pos, c, cls, nbr, seg_end, queue, inq, ht, 1, fixed_hi)
+    _local_search(t, pos, c, cls, nbr, other, seg_end, queue, inq, ht, 1, fixed_hi)
     cur = tour_cost(t, c)
     one_class = _one_class(t, cls, fixed_hi)
     # record-to-record travel (Dueck 1993), with one class: with three the slack did
     # worse (N = 200, 50 instances: 0.056 -> 0.101 % above the best seen)
-    slack = ACCEPT_SLACK_PER_EDGE * cur / n if one_class else 0.0
+    slack = ACCEPT_SLACK_PER_EDGE * (cur - offset) / n if one_class else 0.0
     if _uses_alpha(t, cls, fixed_hi):  # the ascent's upper bound: the first local optimum
-        nbr = alpha_candidates(c, _neighbours(c, cls, ALPHA_POOL, k_adj), cur, ALPHA_CANDIDATES, ASCENT_ITERATIONS)
+        nbr = alpha_candidates(c, _neighbours(c, near_cls, ALPHA_POOL, k_adj), cur, ALPHA_CANDIDATES, ASCENT_ITERATIONS)
+        other = _other_class(nbr, cls)
     best_t, best = t.copy(), cur
     lo, hi, cand, seg_lo, seg_hi = _movable_segments(cls, t, fixed_hi)
     if cand.size == 0:
@@ -1444,9 +1533,9 @@ def _ils_core(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, acc
                                           inq, ht)
         if not kicked:
             continue
-        gain = _repair(t, pos, c, cls, nbr, hi, queue, inq, ht, fixed_hi, seg_lo, seg_hi, dp_cost, dp_arg)
+        gain = _repair(t, pos, c, cls, nbr, other, hi, queue, inq, ht, fixed_hi, seg_lo, seg_hi, dp_cost, dp_arg)
         new = cur + delta - gain if known else tour_cost(t, c)  # O(1) after a double bridge
-        if new <= cur + 1e-9 or new <= best + slack or np.random.random() < accept_worse and new < best * (1.0 + worse_tol):
+        if new <= cur + 1e-9 or new <= best + slack or np.random.random() < accept_worse and new - offset < (best - offset) * (1.0 + worse_tol):
             cur = new
             saved[ht[2] : ht[3] + 1] = t[ht[2] : ht[3] + 1]
             if new < best - 1e-9:

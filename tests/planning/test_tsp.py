@@ -110,8 +110,73 @@ def test_ils_near_lkh_style_quality_on_200():
     r0 = tsp.ils(c, prio, iterations=0)
     r = tsp.ils(c, prio)
     assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, 200)})
-    assert r.cost < r0.cost * 0.97
+    assert r.cost < r0.cost * 0.985  # the penalised search's first local optimum is 2.5 % above its result
     assert sorted(r.order) == list(range(1, 200))
+
+
+def test_penalised_costs_order_the_classes():
+    # the argument of tsp_kernels._ils_penalised, by enumeration of every tour: on the
+    # penalised costs a class-ordered tour (either way round) costs its own cost plus
+    # (K + 1) m, any other at least (K + 2) m
+    rng = np.random.default_rng(5)
+    for n_classes in (1, 2, 3, 4):
+        c = tsp.euclidean_cost(rng.uniform(0, 10, (8, 2)))
+        cc, cls = tsp._internal(c, list(rng.integers(1, n_classes + 1, 7)), True)
+        k, m = int(cls.max()), 2.0 * tsp.tour_cost(tk._nearest_neighbour_start(cc, cls), cc)
+        cp = tk._penalised_costs(cc, cls, m)
+        for perm in itertools.permutations(range(1, 8)):
+            t = np.array((0,) + perm, np.int64)
+            d = np.diff(cls[t[1:]])
+            if np.all(d >= 0) or np.all(d <= 0):
+                assert tsp.tour_cost(t, cp) == pytest.approx(tsp.tour_cost(t, cc) + (k + 1) * m)
+            else:
+                assert tsp.tour_cost(t, cp) >= (k + 2) * m
+
+
+def test_penalised_ils_exact_on_small_instances():
+    # the penalised search alone (`ils` takes it from LK3_STEP_MIN_NODES nodes) against
+    # Held-Karp: class order always, the optimum on every instance
+    for k in range(20):
+        rng = np.random.default_rng(100 + k)
+        c = tsp.euclidean_cost(rng.uniform(0, 10, (14, 2)))
+        prio = list(rng.integers(1, 4, 13))
+        cc, cls = tsp._internal(c, prio, True)
+        t, cost = tk._ils_penalised(cc, cls, 300, k, 10, 8, 13, 1 << 30, 0.05, 0.02, 1000, 1.0, 0.5)
+        assert t[0] == 0 and sorted(t) == list(range(14)) and np.all(np.diff(cls[t]) >= 0)
+        assert cost == pytest.approx(tsp.tour_cost(t, cc), rel=1e-12)
+        assert cost == pytest.approx(tsp.held_karp(c, prio).cost, rel=1e-9)
+
+
+@pytest.mark.parametrize("n_classes", [2, 3, 6])
+def test_ils_with_classes_uses_penalties_and_keeps_class_order(n_classes):
+    for k in range(3):
+        rng = np.random.default_rng(k)
+        c = tsp.euclidean_cost(rng.uniform(1, 100, (90, 2)))
+        prio = list(rng.integers(1, n_classes + 1, 89))
+        prio[5] = n_classes + 1  # a class of one job
+        assert tsp.uses_penalties(False, 90, True)
+        r = tsp.ils(c, prio, seed=k)
+        assert sorted(r.order) == list(range(1, 90))
+        assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, 90)})
+        assert r.cost == pytest.approx(route_cost(c, r.order, True))
+
+
+def test_penalised_ils_falls_back_when_the_first_tour_is_blocked():
+    # every return to the start is blocked but one, from a job the nearest-neighbour
+    # tour does not end at: the penalties would be infinite, the class moves still
+    # find the one finite tour (and end: before tsp_kernels.LS_MOVES_PER_NODE this
+    # search never did, the rounding of costs near tsp.BIG let its moves cycle)
+    rng = np.random.default_rng(4)
+    c = tsp.euclidean_cost(rng.uniform(1, 100, (60, 2)))
+    prio = [1] * 30 + [2] * 29
+    cc, cls = tsp._internal(c, prio, True)
+    last = tk._nearest_neighbour_start(cc, cls)[-1]
+    allowed = next(v for v in range(31, 60) if v != last)
+    c[31:60, 0] = math.inf
+    c[allowed, 0] = c[0, allowed]
+    r = tsp.ils(c, prio, seed=1)
+    assert math.isfinite(r.cost) and r.order[-1] == allowed
+    assert tsp.is_class_ordered(r.order, {v: prio[v - 1] for v in range(1, 60)})
 
 
 def test_blocked_edges_infinite_cost():
@@ -463,7 +528,7 @@ def test_renumbered_ils_on_large_instances_keeps_start_classes_and_end(closed):
     fixed_hi = n - 1 if closed else n - 2
     args = (cc, cls, 30, 4, 10, 8, fixed_hi, 1 << 30, 0.05, 0.02, 1000, 1.0, 0.5)
     t, cost = tk._ils(*args)
-    t_plain, cost_plain = tk._ils_core(*args)
+    t_plain, cost_plain = tk._ils_core(cc, cls, cls, 0.0, *args[2:])
     assert t[0] == 0 and sorted(t) == list(range(n)) and np.array_equal(cls[t], np.sort(cls[t]))
     assert closed or t[-1] == n - 1  # the open route's dummy last
     assert cost == pytest.approx(tsp.tour_cost(t, cc), rel=1e-12)

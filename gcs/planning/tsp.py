@@ -192,6 +192,12 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)
 
 
+# kicks of a penalised solve (`uses_penalties`) as a share of one class's, and at least;
+# three classes, 80 instances x 2 seeds at N = 200, mean gap to LKH-with-penalties:
+# 90 kicks 0.025 % (37.5 ms), 120 0.008 % (43.7 ms), 150 0.0001 % (50.2 ms), the
+# class-boundary search 0.086 % (47 ms); N = 100 (50 x 2), 100 kicks: 0.004 % in 19.5 ms
+# against 0.056 % in 20.2 ms; N = 50: 100 kicks as good as the class search (-0.002 %)
+# in the same time, 50 kicks 0.0005 % (issue 15)
 PENALISED_KICKS = 0.25
 PENALISED_MIN_KICKS = 100
 

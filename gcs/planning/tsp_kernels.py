@@ -1454,9 +1454,9 @@ def _ils_penalised(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30
     costs at least (K + 2) m, more than every tour the search keeps (from the first
     on, no dearer than (K + 1) m + r plus the 2 % of r that a worse tour may add), so
     the tours stay class-ordered, and the class boundaries are edges like any other
-    for every move. The tour is turned so that class 1 comes first. Three classes, N = 200, 80 instances x 2 seeds, mean gap
-    to LKH-with-penalties at equal time (about 45 ms): 0.086 % with the class-boundary
-    moves (`_ils`), 0.008 % (issue 15). Falls back to `_ils` when that tour crosses
+    for every move. The tour is turned so that class 1 comes first. Three classes,
+    N = 200, 80 instances x 2 seeds, mean gap to LKH-with-penalties: 0.086 % in 47 ms
+    with the class-boundary moves (`_ils`), 0.025 % in 42 ms (issue 15). Falls back to `_ils` when that tour crosses
     blocked edges (m too large to add)."""
     n = c.shape[0]
     m = 2.0 * tour_cost(_nearest_neighbour_start(c, cls), c)
@@ -1512,7 +1512,6 @@ def _ils_core(c, cls, near_cls, offset, iters, seed, k_nbr, k_adj, fixed_hi, kic
     slack = ACCEPT_SLACK_PER_EDGE * (cur - offset) / n if one_class else 0.0
     if _uses_alpha(t, cls, fixed_hi):  # the ascent's upper bound: the first local optimum
         nbr = alpha_candidates(c, _neighbours(c, near_cls, ALPHA_POOL, k_adj), cur, ALPHA_CANDIDATES, ASCENT_ITERATIONS)
-        other = _other_class(nbr, cls)
     best_t, best = t.copy(), cur
     lo, hi, cand, seg_lo, seg_hi = _movable_segments(cls, t, fixed_hi)
     if cand.size == 0:

@@ -10,6 +10,7 @@ solver with three priority classes and checks the class order in every instance.
 
 from __future__ import annotations
 
+import argparse
 import os
 import time
 
@@ -21,6 +22,10 @@ NAME = "tsp"
 HELP = "job ordering: default ILS vs the thesis GA vs exact/LKH references (Table 3.1 setup)"
 SIZES = (7, 10, 13, 20, 30, 50, 100, 200, 1000)
 LARGE = 500  # N from which --large-instances instances are drawn (LKH takes ~10 s at N = 1000)
+# runs per instance from LARGE on (seeds k + 1000 r; fast_tsp, whose runs stop on the clock,
+# once at each run's time): on 5 instances one run of each does not resolve 0.02 %
+# (N = 1000, fast_tsp's mean over the 5 at 0.73 s: 0.05-0.09 % above LKH in two runs; issue 15)
+LARGE_REPEATS = 3
 # Table 3.1: N -> (t GA [s], J GA [m], J BnB [m])
 THESIS_TABLE_3_1 = {
     7: (0.0849, 238, 238), 8: (0.0913, 266, 266), 9: (0.0985, 278, 278), 10: (0.1106, 292, 292),
@@ -33,9 +38,18 @@ def add_arguments(p) -> None:
     p.add_argument("--instances", type=int, default=50, help="random instances per N (default 50)")
     p.add_argument("--large-instances", type=int, default=5, help=f"instances per N >= {LARGE} (default 5)")
     p.add_argument("--sizes", type=str, default=",".join(map(str, SIZES)), help="comma-separated N")
-    p.add_argument("--seed", type=int, default=2017)
+    p.add_argument("--seed", type=int, default=2017, help="the instances of size N are drawn from seed [SEED, N]")
+    p.add_argument("--repeats", type=_at_least_one, default=None,
+                   help=f"runs per instance of each solver (default 1, {LARGE_REPEATS} from N = {LARGE})")
     p.add_argument("--ga-max-n", type=int, default=100,
                    help="largest N for the thesis GA rows (N = 200 takes about 70 s more; default 100)")
+
+
+def _at_least_one(text):
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
 
 
 def _lkh(c):
@@ -85,14 +99,15 @@ def _fast_tsp(c, seconds):
     return float(sum(c[tour[i], tour[(i + 1) % len(tour)]] for i in range(len(tour)))), ms
 
 
-def _peer_row(N, inst, refs, ils_ms, ref_kind):
-    """fast_tsp at the ILS's own time on each instance (equal time)."""
-    out = [_fast_tsp(c, ms / 1e3) for c, ms in zip(inst, ils_ms)]
+def _peer_row(N, runs, refs, ils_ms, ref_kind, instances):
+    """fast_tsp at the ILS's own time on each run (equal time); runs: the instances, repeated."""
+    out = [_fast_tsp(c, ms / 1e3) for c, ms in zip(runs, ils_ms)]
     if out[0] is None:
         return {"n": N, "solver": "fast_tsp", "skipped": "fast_tsp not installed (pip install -e '.[dev]')"}
     costs = np.array([o[0] for o in out])
     gap = costs / refs - 1.0
-    return {"n": N, "solver": "fast_tsp (equal time)", "instances": len(inst), "mean_cost": round(float(costs.mean()), 3),
+    return {"n": N, "solver": "fast_tsp (equal time)", "instances": instances, "runs": len(runs),
+            "mean_cost": round(float(costs.mean()), 3),
             "reference": ref_kind, "mean_gap_pct": round(100 * float(gap.mean()), 4),
             "max_gap_pct": round(100 * float(gap.max()), 4), "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3),
             "median_ms": round(float(np.median([o[1] for o in out])), 3)}
@@ -120,66 +135,88 @@ def _priority_row(N, inst) -> dict:
     return pr
 
 
+def _instances(args, N):
+    """The instances of size N, drawn from seed [args.seed, N]: any --sizes gives the same ones."""
+    rng = np.random.default_rng([args.seed, N])
+    count = args.large_instances if N >= LARGE else args.instances
+    return [tsp.euclidean_cost(rng.uniform(1, 100, (N, 2))) for _ in range(count)]
+
+
+def _references(N, inst):
+    """Per instance the reference cost (exact to N = 13, then LKH, else long ILS runs) and its kind."""
+    if N <= 13:
+        return np.array([tsp.held_karp(c).cost for c in inst]), "held-karp (exact)"
+    refs, kind = [], "LKH (elkai, 3 runs)"
+    for c in inst:
+        r = _lkh(c)
+        if r is None:
+            r = min(tsp.ils(c, seed=s, iterations=200 * N).cost for s in range(4))
+            kind = "best of 4 long ILS runs"
+        refs.append(r)
+    return np.array(refs), kind
+
+
+def _solver_row(N, solver, inst, refs, ref_kind, repeats):
+    """`solver` on every instance `repeats` times (seeds k + 1000 r): its row and run times."""
+    costs, ms, gens = [], [], []
+    for rep in range(repeats):
+        for k, c in enumerate(inst):
+            r = tsp.solve(c, solver=solver, seed=k + 1000 * rep)
+            costs.append(r.cost)
+            ms.append(r.solve_ms)
+            gens.append(r.generations)
+    costs = np.array(costs)
+    gap = costs / np.tile(refs, repeats) - 1.0
+    row = {
+        "n": N, "solver": solver, "instances": len(inst), "runs": len(costs), "mean_cost": round(float(costs.mean()), 3),
+        "mean_reference": round(float(refs.mean()), 3), "reference": ref_kind,
+        "mean_gap_pct": round(100 * float(gap.mean()), 4), "max_gap_pct": round(100 * float(gap.max()), 4),
+        "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3), "median_ms": round(float(np.median(ms)), 3),
+    }
+    if solver == "thesis-ga":
+        row["median_generations"] = int(np.median(gens))
+        if N in THESIS_TABLE_3_1:
+            t_ga, j_ga, j_bnb = THESIS_TABLE_3_1[N]
+            row["thesis_mean_cost"] = j_ga
+            row["thesis_mean_s"] = t_ga
+            row["thesis_bnb_mean_cost"] = j_bnb
+    return row, ms
+
+
+def _size_rows(args, N):
+    """The rows of size N: the ILS, fast_tsp at its time, the thesis GA."""
+    inst = _instances(args, N)
+    refs, ref_kind = _references(N, inst)
+    repeats = args.repeats or (LARGE_REPEATS if N >= LARGE else 1)
+    rows = []
+    for solver in ("ils", "thesis-ga"):
+        if solver == "thesis-ga" and N > args.ga_max_n:
+            rows.append({"n": N, "solver": solver, "skipped": f"N > --ga-max-n {args.ga_max_n}"})
+            continue
+        row, ms = _solver_row(N, solver, inst, refs, ref_kind, repeats)
+        rows.append(row)
+        if solver == "ils" and N > 13:
+            rows.append(_peer_row(N, inst * repeats, np.tile(refs, repeats), ms, ref_kind, len(inst)))
+    return rows, inst
+
+
 def run(args) -> dict:
     sizes = [int(s) for s in str(args.sizes).split(",") if s]
-    rng = np.random.default_rng(args.seed)
     tsp.warm_up()
     rows, prio_rows = [], []
-    ref_kind = {}
     for N in sizes:
-        count = args.large_instances if N >= LARGE else args.instances
-        inst = [tsp.euclidean_cost(rng.uniform(1, 100, (N, 2))) for _ in range(count)]
-        refs = []
-        for k, c in enumerate(inst):
-            if N <= 13:
-                refs.append(tsp.held_karp(c).cost)
-                ref_kind[N] = "held-karp (exact)"
-            else:
-                r = _lkh(c)
-                if r is None:
-                    r = min(tsp.ils(c, seed=s, iterations=200 * N).cost for s in range(4))
-                    ref_kind[N] = "best of 4 long ILS runs"
-                else:
-                    ref_kind[N] = "LKH (elkai, 3 runs)"
-                refs.append(r)
-        refs = np.array(refs)
-        for solver in ("ils", "thesis-ga"):
-            if solver == "thesis-ga" and N > args.ga_max_n:
-                rows.append({"n": N, "solver": solver, "skipped": f"N > --ga-max-n {args.ga_max_n}"})
-                continue
-            costs, ms, gens = [], [], []
-            for k, c in enumerate(inst):
-                r = tsp.solve(c, solver=solver, seed=k)
-                costs.append(r.cost)
-                ms.append(r.solve_ms)
-                gens.append(r.generations)
-            costs = np.array(costs)
-            gap = costs / refs - 1.0
-            row = {
-                "n": N, "solver": solver, "instances": len(inst), "mean_cost": round(float(costs.mean()), 3),
-                "mean_reference": round(float(refs.mean()), 3), "reference": ref_kind[N],
-                "mean_gap_pct": round(100 * float(gap.mean()), 4), "max_gap_pct": round(100 * float(gap.max()), 4),
-                "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3), "median_ms": round(float(np.median(ms)), 3),
-            }
-            if solver == "thesis-ga":
-                row["median_generations"] = int(np.median(gens))
-                if N in THESIS_TABLE_3_1:
-                    t_ga, j_ga, j_bnb = THESIS_TABLE_3_1[N]
-                    row["thesis_mean_cost"] = j_ga
-                    row["thesis_mean_s"] = t_ga
-                    row["thesis_bnb_mean_cost"] = j_bnb
-            rows.append(row)
-            if solver == "ils" and N > 13:
-                rows.append(_peer_row(N, inst, refs, ms, ref_kind[N]))
+        size_rows, inst = _size_rows(args, N)
+        rows += size_rows
         if N >= 10:
             prio_rows.append(_priority_row(N, inst))
     return {
-        "setup": f"{args.instances} seeded instances per N ({args.large_instances} from N = {LARGE}; seed {args.seed}), "
-                 "uniform in [1,100]^2, closed tours, no priorities (thesis Table 3.1); times are single-threaded solve "
-                 "times after warm-up; fast_tsp runs for the ILS's time on each instance",
+        "setup": f"{args.instances} seeded instances per N ({args.large_instances} from N = {LARGE}; seed "
+                 f"[{args.seed}, N]), uniform in [1,100]^2, closed tours, no priorities (thesis Table 3.1); "
+                 f"{args.repeats or 1} run(s) per instance ({args.repeats or LARGE_REPEATS} from N = {LARGE}); times "
+                 "are single-threaded solve times after warm-up; fast_tsp runs for the ILS's time on each run",
         "load_average_1min": round(os.getloadavg()[0], 2),
-        "ils_iterations": f"tsp.default_iterations kicks ({tsp.default_iterations(200)} at N = 200 with classes, "
-                          f"{tsp.default_iterations(200, True, None, True)} without; double bridge inside a priority segment or, "
+        "ils_iterations": f"tsp.default_iterations kicks ({tsp.default_iterations(199, False, 200, True)} at N = 200 with "
+                          f"classes, {tsp.default_iterations(199, True, 200, True)} without; double bridge inside a priority segment or, "
                           "with classes, half of them a forced class-boundary move; with one class local (three adjacent blocks of "
                           "<= 200 nodes) but 1 in 16 and accepted within 0.1 mean edge of the best; then exact segment orientation by DP and "
                           "2-opt/Or-opt/Or-3opt/boundary moves (with one class and a closed tour from "
@@ -187,7 +224,9 @@ def run(args) -> dict:
                           f"alpha-nearness candidates per node; an open one from {tsp.LK_DEEP_MIN_NODES} nodes a Lin-Kernighan "
                           "move of 2-opt steps; with classes from 500 nodes a sequential 3-opt move), 10 neighbours of the own "
                           "class and 8 of adjacent classes, don't-look bits; one "
-                          f"class from {tsp.STRICT_ACCEPT_MIN_JOBS} jobs accepts no worse tour beyond that slack)",
+                          f"class from {tsp.STRICT_ACCEPT_MIN_JOBS} jobs accepts no worse tour beyond that slack; a closed tour "
+                          f"with classes from {tsp.LK3_STEP_MIN_NODES} nodes is solved as one class on penalised costs, "
+                          "Chisman 1975)",
         "thesis_ga": "population 2N+60 rounded up to a multiple of 4, eps_h 0.9, eps_d 0.01, window >= 50 generations "
                      "(repaired (3.35); the printed rule stops at generation 0)",
         "rows": rows,

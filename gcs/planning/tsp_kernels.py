@@ -1443,8 +1443,8 @@ def _penalised_costs(c, cls, m):
 
 
 @nb.njit(cache=True)
-def _ils_penalised(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len=1 << 30, accept_worse=0.05, worse_tol=0.02,
-                   restart_after=100, p_bridge=0.0, p_boundary=0.0):
+def _ils_penalised(c, cls, iters, seed, k_nbr, k_adj, fixed_hi, kick_len, accept_worse, worse_tol, restart_after,
+                   p_bridge, p_boundary):
     """A closed tour with job classes 1..K as a tour of one class (`_ils` with its
     Lin-Kernighan step and alpha candidates) on penalised costs (`_penalised_costs`;
     the clustered TSP's transformation, Chisman 1975), m twice the cost r of the
@@ -1496,7 +1496,8 @@ def _ils_core(c, cls, near_cls, offset, iters, seed, k_nbr, k_adj, fixed_hi, kic
     nbr = _neighbours(c, near_cls, k_nbr, k_adj)
     t = _nearest_neighbour_start(c, near_cls)
     seg_end = _seg_bounds(cls, t)[1]  # fixed: every move keeps the class order
-    other = _other_class(nbr, cls)
+    one_class = _one_class(t, cls, fixed_hi)
+    other = nbr if one_class else _other_class(nbr, cls)  # read by the boundary moves only, never with one class
     pos = np.empty(n, np.int64)
     pos[t] = np.arange(n)
     queue = np.empty(n, np.int64)
@@ -1506,7 +1507,6 @@ def _ils_core(c, cls, near_cls, offset, iters, seed, k_nbr, k_adj, fixed_hi, kic
         _push(queue, inq, ht, t[p])
     _local_search(t, pos, c, cls, nbr, other, seg_end, queue, inq, ht, 1, fixed_hi)
     cur = tour_cost(t, c)
-    one_class = _one_class(t, cls, fixed_hi)
     # record-to-record travel (Dueck 1993), with one class: with three the slack did
     # worse (N = 200, 50 instances: 0.056 -> 0.101 % above the best seen)
     slack = ACCEPT_SLACK_PER_EDGE * (cur - offset) / n if one_class else 0.0

@@ -24,8 +24,10 @@ SIZES = (7, 10, 13, 20, 30, 50, 100, 200, 1000)
 LARGE = 500  # N from which --large-instances instances are drawn (LKH takes ~10 s at N = 1000)
 # runs per instance from LARGE on (seeds k + 1000 r; fast_tsp, whose runs stop on the clock,
 # once at each run's time): on 5 instances one run of each does not resolve 0.02 %
-# (N = 1000, fast_tsp's mean over the 5 at 0.73 s: 0.05-0.09 % above LKH in two runs; issue 15)
-LARGE_REPEATS = 3
+# (N = 1000, fast_tsp's mean over the 5 at 0.73 s: 0.05-0.09 % above LKH in two runs); with
+# 3 the 15 runs put the ILS 0.012 % ahead where 154 runs on other instances put it 0.028 +- 0.008 %
+# behind: the fast_tsp row gives the paired difference with its standard error (issue 15)
+LARGE_REPEATS = 6
 # Table 3.1: N -> (t GA [s], J GA [m], J BnB [m])
 THESIS_TABLE_3_1 = {
     7: (0.0849, 238, 238), 8: (0.0913, 266, 266), 9: (0.0985, 278, 278), 10: (0.1106, 292, 292),
@@ -99,18 +101,34 @@ def _fast_tsp(c, seconds):
     return float(sum(c[tour[i], tour[(i + 1) % len(tour)]] for i in range(len(tour)))), ms
 
 
-def _peer_row(N, runs, refs, ils_ms, ref_kind, instances):
-    """fast_tsp at the ILS's own time on each run (equal time); runs: the instances, repeated."""
+def _peer_row(N, runs, refs, ils, ref_kind, instances):
+    """fast_tsp at the ILS's own time on each run (equal time), and the two run by run;
+    runs: the instances, repeated; ils: the ILS's (costs, ms) of those runs."""
+    ils_costs, ils_ms = ils
     out = [_fast_tsp(c, ms / 1e3) for c, ms in zip(runs, ils_ms)]
     if out[0] is None:
         return {"n": N, "solver": "fast_tsp", "skipped": "fast_tsp not installed (pip install -e '.[dev]')"}
     costs = np.array([o[0] for o in out])
     gap = costs / refs - 1.0
-    return {"n": N, "solver": "fast_tsp (equal time)", "instances": instances, "runs": len(runs),
-            "mean_cost": round(float(costs.mean()), 3),
-            "reference": ref_kind, "mean_gap_pct": round(100 * float(gap.mean()), 4),
-            "max_gap_pct": round(100 * float(gap.max()), 4), "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3),
-            "median_ms": round(float(np.median([o[1] for o in out])), 3)}
+    row = {"n": N, "solver": "fast_tsp (equal time)", "instances": instances, "runs": len(runs),
+           "mean_cost": round(float(costs.mean()), 3),
+           "reference": ref_kind, "mean_gap_pct": round(100 * float(gap.mean()), 4),
+           "max_gap_pct": round(100 * float(gap.max()), 4), "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3),
+           "median_ms": round(float(np.median([o[1] for o in out])), 3)}
+    return row | _paired(np.asarray(ils_costs), costs)
+
+
+def _paired(ils_costs, peer_costs):
+    """The ILS against fast_tsp run by run: the mean of (ILS cost / fast_tsp cost - 1) and
+    its standard error (negative: the ILS's tours are shorter; none from one run), and in how many runs the
+    ILS is shorter, ties and longer. The gaps to the reference differ by less than their
+    spread: this is the figure that says which solver is ahead, and how surely."""
+    d = 100.0 * (ils_costs / peer_costs - 1.0)
+    m = d.size
+    stderr = round(float(d.std(ddof=1) / np.sqrt(m)), 4) if m > 1 else None  # JSON has no NaN
+    tie = np.abs(d) <= 1e-7
+    return {"ils_vs_fast_tsp_pct": round(float(d.mean()), 4), "ils_vs_fast_tsp_stderr_pct": stderr,
+            "ils_shorter_tie_longer": f"{int(np.sum((d < 0) & ~tie))}/{int(np.sum(tie))}/{int(np.sum((d > 0) & ~tie))}"}
 
 
 def _priority_row(N, inst) -> dict:
@@ -157,7 +175,8 @@ def _references(N, inst):
 
 
 def _solver_row(N, solver, inst, refs, ref_kind, repeats):
-    """`solver` on every instance `repeats` times (seeds k + 1000 r): its row and run times."""
+    """`solver` on every instance `repeats` times (seeds k + 1000 r): its row, and the runs'
+    costs and times."""
     costs, ms, gens = [], [], []
     for rep in range(repeats):
         for k, c in enumerate(inst):
@@ -180,7 +199,7 @@ def _solver_row(N, solver, inst, refs, ref_kind, repeats):
             row["thesis_mean_cost"] = j_ga
             row["thesis_mean_s"] = t_ga
             row["thesis_bnb_mean_cost"] = j_bnb
-    return row, ms
+    return row, (costs, ms)
 
 
 def _size_rows(args, N):
@@ -193,10 +212,10 @@ def _size_rows(args, N):
         if solver == "thesis-ga" and N > args.ga_max_n:
             rows.append({"n": N, "solver": solver, "skipped": f"N > --ga-max-n {args.ga_max_n}"})
             continue
-        row, ms = _solver_row(N, solver, inst, refs, ref_kind, repeats)
+        row, runs = _solver_row(N, solver, inst, refs, ref_kind, repeats)
         rows.append(row)
         if solver == "ils" and N > 13:
-            rows.append(_peer_row(N, inst * repeats, np.tile(refs, repeats), ms, ref_kind, len(inst)))
+            rows.append(_peer_row(N, inst * repeats, np.tile(refs, repeats), runs, ref_kind, len(inst)))
     return rows, inst
 
 
@@ -213,7 +232,8 @@ def run(args) -> dict:
         "setup": f"{args.instances} seeded instances per N ({args.large_instances} from N = {LARGE}; seed "
                  f"[{args.seed}, N]), uniform in [1,100]^2, closed tours, no priorities (thesis Table 3.1); "
                  f"{args.repeats or 1} run(s) per instance ({args.repeats or LARGE_REPEATS} from N = {LARGE}); times "
-                 "are single-threaded solve times after warm-up; fast_tsp runs for the ILS's time on each run",
+                 "are single-threaded solve times after warm-up; fast_tsp runs for the ILS's time on each run, and its row "
+                 "compares the two run by run (ils_vs_fast_tsp_pct, with its standard error)",
         "load_average_1min": round(os.getloadavg()[0], 2),
         "ils_iterations": f"tsp.default_iterations kicks ({tsp.default_iterations(199, False, 200, True)} at N = 200 with "
                           f"classes, {tsp.default_iterations(199, True, 200, True)} without; double bridge inside a priority segment or, "

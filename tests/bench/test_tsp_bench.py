@@ -50,3 +50,27 @@ def test_repeats_below_one_are_refused_by_name():
     assert p.parse_args(["--repeats", "2"]).repeats == 2
     with pytest.raises(SystemExit):
         p.parse_args(["--repeats", "0"])
+
+
+def test_the_peer_row_compares_the_two_solvers_run_by_run(monkeypatch):
+    # a stand-in for fast_tsp (this test is about the pairing, not about fast_tsp): the
+    # tour 0, 1, ..., N-1 of the instance it is given, far longer than the ILS's tours
+    def identity_tour(c, seconds):
+        return float(sum(c[i, (i + 1) % len(c)] for i in range(len(c)))), 1e3 * seconds
+
+    monkeypatch.setattr(bench, "_fast_tsp", identity_tour)
+    rows, inst = bench._size_rows(_args(repeats=2), 20)
+    peer = rows[1]
+    runs = [(k + 1000 * r, c) for r in range(2) for k, c in enumerate(inst)]
+    d = np.array([100 * (bench.tsp.solve(c, seed=s).cost / identity_tour(c, 0)[0] - 1) for s, c in runs])
+    assert peer["ils_vs_fast_tsp_pct"] == pytest.approx(d.mean(), abs=1e-4) and d.mean() < -10
+    assert peer["ils_vs_fast_tsp_stderr_pct"] == pytest.approx(d.std(ddof=1) / np.sqrt(6), abs=1e-4)
+    assert peer["ils_shorter_tie_longer"] == "6/0/0"
+
+
+def test_paired_difference_counts_ties_and_gives_no_error_from_one_run():
+    one = bench._paired(np.array([10.0]), np.array([10.0]))
+    assert one["ils_shorter_tie_longer"] == "0/1/0" and one["ils_vs_fast_tsp_stderr_pct"] is None
+    three = bench._paired(np.array([9.9, 10.0, 10.2]), np.array([10.0, 10.0, 10.0]))
+    assert three["ils_shorter_tie_longer"] == "1/1/1"
+    assert three["ils_vs_fast_tsp_pct"] == pytest.approx((-1.0 + 0.0 + 2.0) / 3, abs=1e-4)

@@ -115,7 +115,7 @@ def _peer_row(N, runs, refs, ils, ref_kind, instances):
            "reference": ref_kind, "mean_gap_pct": round(100 * float(gap.mean()), 4),
            "max_gap_pct": round(100 * float(gap.max()), 4), "optimal_fraction": round(float(np.mean(gap <= 1e-9)), 3),
            "median_ms": round(float(np.median([o[1] for o in out])), 3)}
-    return row | _paired(np.asarray(ils_costs), costs)
+    return row | _paired(ils_costs, costs)
 
 
 def _paired(ils_costs, peer_costs):

@@ -54,8 +54,8 @@ import numpy as np
 
 from gcs.kernels import load as _load_kernels
 from gcs.planning.solvers import DEFAULT_SOLVER, SOLVERS  # noqa: F401
-from gcs.planning.tsp_settings import (LK3_STEP_MIN_NODES, LK_DEEP_MIN_NODES, WIDE_CANDIDATES_MIN_NODES,
-                                       WIDE_KICK_SHARE)
+from gcs.planning.tsp_settings import (LK3_STEP_MIN_NODES, LK_DEEP_MIN_NODES,
+                                       WIDE_CANDIDATES_MIN_NODES, WIDE_KICK_SHARE, uses_wide_candidates)
 
 _k = _load_kernels("tsp")  # compiled ahead of time when built (make setup), else numba
 HELD_KARP_MAX_NODES = 16
@@ -174,8 +174,8 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     `kicks`, for the LK3 step (N = 200: 398 kicks, N = 1000: 1421, about 1.1 times the
     time of the kicks before; N = 200, 80 instances x 2 at equal time, against fast_tsp:
     a tenth +0.0008 %, a ninth -0.0027 %, an eighth -0.0026 %; N = 100: 231 kicks in half
-    the time of the 2085 before; `tsp_settings`); from WIDE_CANDIDATES_MIN_NODES nodes
-    WIDE_KICK_SHARE of that (N = 1000: 1193), for its wider candidate lists.
+    the time of the 2085 before; `tsp_settings`); WIDE_KICK_SHARE of that where the
+    lists are wider (`tsp_settings.uses_wide_candidates`; N = 1000: 1193).
     A closed tour with classes from LK3_STEP_MIN_NODES nodes, solved as one class on
     penalised costs (`uses_penalties`): a quarter of that ninth (N = 200: 99 kicks,
     about 40 ms; `PENALISED_KICKS`).
@@ -188,7 +188,7 @@ def default_iterations(n_jobs: int, one_class: bool = False, nodes: int | None =
     if not one_class:
         return base
     if closed and nodes >= LK3_STEP_MIN_NODES:
-        return max(200, kicks // 9 if nodes < WIDE_CANDIDATES_MIN_NODES else int(kicks // 9 * WIDE_KICK_SHARE))
+        return max(200, int(kicks // 9 * WIDE_KICK_SHARE) if uses_wide_candidates(nodes, False) else kicks // 9)
     if nodes < LK_DEEP_MIN_NODES:
         return kicks
     return kicks * 3 // 8 if n_jobs >= STRICT_ACCEPT_MIN_JOBS else max(200, kicks * 4 // 15)

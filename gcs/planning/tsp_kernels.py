@@ -23,7 +23,7 @@ import numba as nb
 import numpy as np
 
 from gcs.planning.alpha_nearness import ALPHA_POOL, ASCENT_ITERATIONS, alpha_candidates
-from gcs.planning.tsp_settings import LK3_STEP_MIN_NODES, LK_DEEP_MIN_NODES, WIDE_CANDIDATES_MIN_NODES
+from gcs.planning.tsp_settings import LK3_STEP_MIN_NODES, LK_DEEP_MIN_NODES, uses_wide_candidates
 
 GAIN_EPS = 1e-10  # a move must gain more than this (rounding noise would cycle)
 OR_OPT_MAX = 3  # Or-opt moves segments of 1..3 nodes (Or 1976)
@@ -43,7 +43,7 @@ USE_OR3OPT = True  # segment insertion of any length: at equal time 0.2 % instea
 # in place of the nearest; N = 1000, with the local kicks, 11 instances: 0.126 -> 0.084 % above the
 # best seen, fast_tsp at equal time 0.024 % (5 or 8 candidates, 100 ascent steps: within noise)
 ALPHA_CANDIDATES = 6
-# From tsp_settings.WIDE_CANDIDATES_MIN_NODES nodes (measured there), but not in a penalised solve
+# Where tsp_settings.uses_wide_candidates (measured there), so not in a penalised solve
 # (`_ils_penalised`): three classes, N = 1000, 8 instances x 2 seeds, above the best seen 0.029 %
 # with six, 0.099 % with seven at the same kicks (issue 15)
 WIDE_ALPHA_CANDIDATES = 7
@@ -52,10 +52,13 @@ WIDE_ALPHA_CANDIDATES = 7
 ALPHA_MIN_NODES = LK3_STEP_MIN_NODES
 
 
+_uses_wide = nb.njit(cache=True, _nrt=False, inline="always")(uses_wide_candidates)
+
+
 @nb.njit(cache=True, _nrt=False, inline="always")
 def _alpha_width(n, penalised):
     """Alpha-nearness candidates per node of an n-node solve."""
-    return WIDE_ALPHA_CANDIDATES if n >= WIDE_CANDIDATES_MIN_NODES and not penalised else ALPHA_CANDIDATES
+    return WIDE_ALPHA_CANDIDATES if _uses_wide(n, penalised) else ALPHA_CANDIDATES
 
 
 # Local kicks and the acceptance slack: numbers from fast_tsp's source documentation

@@ -27,3 +27,10 @@ LK3_STEP_MIN_NODES = 50
 # 8 candidates did worse (0.051 against 0.024 %), so did LK3 depths 16 and 25
 WIDE_CANDIDATES_MIN_NODES = 500
 WIDE_KICK_SHARE = 0.84
+
+
+def uses_wide_candidates(nodes, penalised):
+    """Whether an ILS of `nodes` nodes takes the wider alpha lists and WIDE_KICK_SHARE of
+    the kicks: from WIDE_CANDIDATES_MIN_NODES, never in a penalised solve. Plain Python:
+    `tsp.default_iterations` calls it, `tsp_kernels._alpha_width` compiles it in."""
+    return nodes >= WIDE_CANDIDATES_MIN_NODES and not penalised

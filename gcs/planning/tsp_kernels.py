@@ -746,12 +746,14 @@ def _next(t, pos, v, fwd):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def _on_path(pos, a, x, b, fwd, n):
+def _on_path(pos, a, x, b, fwd):
     """Whether x lies on the tour path from a to b (both included) walked forwards
-    (fwd) or backwards."""
-    if fwd:
-        return (pos[x] - pos[a]) % n <= (pos[b] - pos[a]) % n
-    return (pos[a] - pos[x]) % n <= (pos[a] - pos[b]) % n
+    (fwd) or backwards. Comparisons only: a modulo by the run-time n is an integer
+    division, and this runs per LK3 candidate (N = 1000: 5 % of the solve, the same tours)."""
+    lo, hi = (pos[a], pos[b]) if fwd else (pos[b], pos[a])
+    if lo <= hi:
+        return lo <= pos[x] <= hi
+    return pos[x] >= lo or pos[x] <= hi
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -778,6 +780,16 @@ def _list_edge(ht, at, count, u, v):
     return count + 1
 
 
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _lk3_tabu(ht, n_add, n_rem, t2, t3, t4, t5, t6):
+    """Whether a `_lk3_level` move adds an edge that the step removed or removes one it
+    added: (t2, t3) and (t4, t5) added, (t3, t4) and (t5, t6) removed (t5 < 0: a 2-opt
+    move, without them)."""
+    if _has_edge(ht, LK3_REMOVED, n_rem, t2, t3) or _has_edge(ht, LK3_ADDED, n_add, t3, t4):
+        return True
+    return t5 >= 0 and (_has_edge(ht, LK3_REMOVED, n_rem, t4, t5) or _has_edge(ht, LK3_ADDED, n_add, t5, t6))
+
+
 @nb.njit(cache=True, _nrt=False)
 def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
     """One level of `_try_lk3_deep`: the open edge (t1, t2) (a tour edge counted as
@@ -791,8 +803,12 @@ def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
     g4 that a next level could still extend (g4 above t6's nearest candidate).
     Returns (case, closes, t3, t4, t5, t6, gain): case 0 none, 1 the 2-opt move,
     2 two 2-opt moves (t4 before t3), 3 the pure segment swap, 4 both segments
-    reversed (t4 after t3); gain is the closed gain, or g4 when it does not close."""
-    n = t.shape[0]
+    reversed (t4 after t3); gain is the closed gain, or g4 when it does not close.
+    The tabu lists are scanned only for a move about to be returned or kept (`_lk3_tabu`),
+    not per candidate: the same moves, and the scans took a fifth of the level's time.
+    The closing costs are read as c[t1, x] (costs are symmetric): row t1 stays in the
+    cache for the whole level, where c[x, t1] read a new row per x (N = 1000, both
+    changes: 8 % of the solve, the same tours; issue 15)."""
     fwd = _next(t, pos, t1, True) == t2  # walking t1 -> t2 forwards
     best = (0, False, -1, -1, -1, -1, -1e300)
     # the solve's alpha width (`_alpha_width`, set by `_ils_core`; 0: ALPHA_CANDIDATES), also
@@ -805,15 +821,13 @@ def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
         g1 = g0 - c[t2, t3]
         if g1 <= GAIN_EPS:  # costs sorted: no later candidate gains
             break
-        if t3 == t1 or t3 == _next(t, pos, t2, fwd) or _has_edge(ht, LK3_REMOVED, n_rem, t2, t3):
+        if t3 == t1 or t3 == _next(t, pos, t2, fwd):
             continue
         for after in (False, True):
             t4 = _next(t, pos, t3, fwd if after else not fwd)
-            if _has_edge(ht, LK3_ADDED, n_add, t3, t4):
-                continue
             g2 = g1 + c[t3, t4]
-            if not after and g2 - c[t4, t1] > GAIN_EPS:
-                return (1, True, t3, t4, -1, -1, g2 - c[t4, t1])
+            if not after and g2 - c[t1, t4] > GAIN_EPS and not _lk3_tabu(ht, n_add, n_rem, t2, t3, t4, -1, -1):
+                return (1, True, t3, t4, -1, -1, g2 - c[t1, t4])
             p4 = _next(t, pos, t4, not fwd)  # before t4: after the first move t4's other neighbour
             for q5 in range(m):
                 t5 = nbr[t4, q5]
@@ -822,28 +836,30 @@ def _lk3_level(t, pos, c, nbr, t1, t2, g0, ht, n_add, n_rem):
                 g3 = g2 - c[t4, t5]
                 if g3 <= GAIN_EPS:
                     break
-                if t5 == t3 or t5 == t1 or _has_edge(ht, LK3_REMOVED, n_rem, t4, t5):
+                if t5 == t3 or t5 == t1:
                     continue
                 if not after:  # t1 t2 .. t4 t3: the move t1 t4 .. t2 t3 first
                     if t5 == p4:
                         continue
-                    inside = _on_path(pos, t2, t5, t4, fwd, n)
+                    inside = _on_path(pos, t2, t5, t4, fwd)
                     t6a = _next(t, pos, t5, fwd if inside else not fwd)
                     t6b = -1
                 else:  # t1 t2 .. t3 t4: t5 on t2 .. t3, either neighbour there
-                    if not _on_path(pos, t2, t5, t3, fwd, n):
+                    if not _on_path(pos, t2, t5, t3, fwd):
                         continue
                     t6a = _next(t, pos, t5, fwd) if t5 != t3 else -1
                     t6b = _next(t, pos, t5, not fwd) if t5 != t2 else -1
                 for k in range(2):
                     t6 = t6a if k == 0 else t6b
-                    if t6 < 0 or _has_edge(ht, LK3_ADDED, n_add, t5, t6):
+                    if t6 < 0:
                         continue
                     case = 2 if not after else 3 if k == 0 else 4
                     g4 = g3 + c[t5, t6]
-                    if g4 - c[t6, t1] > GAIN_EPS:
-                        return (case, True, t3, t4, t5, t6, g4 - c[t6, t1])
-                    if g4 > best[6] and g4 - c[t6, nbr[t6, 0]] > GAIN_EPS:
+                    if g4 - c[t1, t6] > GAIN_EPS:
+                        if not _lk3_tabu(ht, n_add, n_rem, t2, t3, t4, t5, t6):
+                            return (case, True, t3, t4, t5, t6, g4 - c[t1, t6])
+                    elif (g4 > best[6] and g4 - c[t6, nbr[t6, 0]] > GAIN_EPS
+                          and not _lk3_tabu(ht, n_add, n_rem, t2, t3, t4, t5, t6)):
                         best = (case, False, t3, t4, t5, t6, g4)
     return best
 

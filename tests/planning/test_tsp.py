@@ -576,3 +576,59 @@ def test_in_place_moves_match_a_list_reference():
             tk._double_bridge4(t, pos, x, y, w, z, queue, inq, ht)
         assert list(t) == ref
         assert np.array_equal(pos[t], np.arange(n))
+
+
+def test_on_path_matches_the_cyclic_definition():
+    # _on_path compares positions instead of taking them modulo n: for every a, x, b
+    # and both directions it must agree with the modular definition, wrapping included
+    rng = np.random.default_rng(11)
+    n = 9
+    t = rng.permutation(n).astype(np.int64)
+    pos = np.empty_like(t)
+    pos[t] = np.arange(n)
+    for a, x, b in itertools.product(range(n), repeat=3):
+        assert tk._on_path(pos, a, x, b, True) == ((pos[x] - pos[a]) % n <= (pos[b] - pos[a]) % n)
+        assert tk._on_path(pos, a, x, b, False) == ((pos[a] - pos[x]) % n <= (pos[a] - pos[b]) % n)
+
+
+def test_lk3_level_never_keeps_a_move_that_breaks_its_tabu_lists():
+    # a level scans the tabu lists only for a move it returns or keeps: with each edge
+    # of the move it makes from empty lists put on the list that forbids it (an added
+    # edge among the removed ones, a removed edge among the added), it must make another
+    # move, none of whose edges is forbidden; closing and open moves (the latter on tours
+    # that 2-opt and Or-opt cannot improve), 2-opt and 3-opt
+    rng = np.random.default_rng(12)
+    seen = set()
+    for instance in range(12):
+        cc, cls, n, fixed_hi, t, pos, nbr, queue, inq, ht = _move_instance(rng, 60, False, True)
+        nbr = np.ascontiguousarray(nbr[:, :6])
+        while instance % 2 and any(move(a, t, pos, cc, cls, nbr, queue, inq, ht, 1, fixed_hi) > 0
+                                   for a in range(n) for move in (tk._try_two_opt, tk._try_or_opt)):
+            pass
+        for t1 in range(n):
+            seen |= _check_lk3_tabu(t, pos, cc, nbr, ht, t1, int(t[(pos[t1] + 1) % n]))
+    assert {(False, True), (True, True), (True, False)} <= seen, seen
+
+
+def _check_lk3_tabu(t, pos, cc, nbr, ht, t1, t2):
+    """The check of the test above from the open edge (t1, t2): the kinds of move made
+    ((3-opt, closes), none when the level makes none)."""
+    ht[tk.LK3_REMOVED], ht[tk.LK3_REMOVED + 1] = t1, t2
+    case, closes, t3, t4, t5, t6, _ = tk._lk3_level(t, pos, cc, nbr, t1, t2, cc[t1, t2], ht, 0, 1)
+    if case == 0:
+        return set()
+    added = [(t2, t3)] + ([(t4, t5)] if case > 1 else [])
+    removed = [(t3, t4)] + ([(t5, t6)] if case > 1 else [])
+    for edge, forbid_adding in [(e, True) for e in added] + [(e, False) for e in removed]:
+        n_add, n_rem = (0, 2) if forbid_adding else (1, 1)
+        at = tk.LK3_REMOVED + 2 if forbid_adding else tk.LK3_ADDED
+        ht[at], ht[at + 1] = edge
+        again = tk._lk3_level(t, pos, cc, nbr, t1, t2, cc[t1, t2], ht, n_add, n_rem)
+        assert again[2:6] != (t3, t4, t5, t6)
+        if again[0] == 0:
+            continue
+        a3, a4, a5, a6 = again[2:6]
+        made_added = {frozenset((t2, a3))} | ({frozenset((a4, a5))} if again[0] > 1 else set())
+        made_removed = {frozenset((a3, a4))} | ({frozenset((a5, a6))} if again[0] > 1 else set())
+        assert frozenset(edge) not in (made_added if forbid_adding else made_removed)
+    return {(case > 1, bool(closes))}

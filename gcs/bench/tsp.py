@@ -87,14 +87,16 @@ def _lkh_classes(c, prio):
 
 
 def _fast_tsp(c, seconds):
-    """fast_tsp (a C++ local-search solver, dev dependency) given `seconds`, one
-    thread; its integer distances are the costs scaled to fit 16 bits."""
+    """fast_tsp (a Rust local-search solver, dev dependency) given `seconds`, one
+    thread; its integer distances are the costs scaled to fit 16 bits, handed over as
+    a uint16 array: its budget includes reading them, and a list of lists took 15 ms
+    of it at N = 1000 (an array 2 ms)."""
     try:
         import fast_tsp
     except ImportError:
         return None
     scale = min(1000.0, 65000.0 / float(c.max()))
-    d = np.rint(c * scale).astype(int).tolist()
+    d = np.rint(c * scale).astype(np.uint16)
     t0 = time.perf_counter()
     tour = fast_tsp.find_tour(d, duration_seconds=max(seconds, 1e-3), max_threads=1)
     ms = (time.perf_counter() - t0) * 1e3

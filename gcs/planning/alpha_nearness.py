@@ -20,56 +20,71 @@ import numba as nb
 import numpy as np
 
 ALPHA_POOL = 16  # nearest nodes per node among which the candidates are chosen
-ASCENT_ITERATIONS = 50  # 1-trees of the ascent (1.4 ms each at N = 1000; 30 did as well, within noise)
+ASCENT_ITERATIONS = 50  # 1-trees of the ascent (0.55 ms each at N = 1000; 30 did as well, within noise)
 ASCENT_STEP = (1.0, 0.01)  # Polyak step factor, first and last iteration (geometric)
 NO_TREE = -1e300  # the bound of a pool graph that does not span every node
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def _heap_push(keys, nodes, size, key, v):
-    """Binary min-heap of (key, node) in two arrays; returns the new size."""
-    i = size
-    keys[i], nodes[i] = key, v
+def _sift_up(heap, where, key, i):
+    """Move heap[i] up to its place in the binary min-heap of nodes by key; where[v]
+    is node v's heap index."""
+    v = heap[i]
     while i > 0:
         p = (i - 1) // 2
-        if keys[p] <= keys[i]:
+        if key[heap[p]] <= key[v]:
             break
-        keys[p], keys[i] = keys[i], keys[p]
-        nodes[p], nodes[i] = nodes[i], nodes[p]
+        heap[i] = heap[p]
+        where[heap[i]] = i
         i = p
-    return size + 1
+    heap[i] = v
+    where[v] = i
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def _heap_pop(keys, nodes, size):
-    """The smallest (key, node) and the new size."""
-    key, v = keys[0], nodes[0]
+def _heap_pop(heap, where, key, size):
+    """The node of smallest key, and the new size."""
+    top = heap[0]
+    where[top] = -1
     size -= 1
-    keys[0], nodes[0] = keys[size], nodes[size]
-    i = 0
-    while 2 * i + 1 < size:
-        m = 2 * i + 1
-        if m + 1 < size and keys[m + 1] < keys[m]:
-            m += 1
-        if keys[i] <= keys[m]:
-            break
-        keys[m], keys[i] = keys[i], keys[m]
-        nodes[m], nodes[i] = nodes[i], nodes[m]
-        i = m
-    return key, v, size
+    if size > 0:
+        v = heap[size]
+        i = 0
+        while 2 * i + 1 < size:
+            m = 2 * i + 1
+            if m + 1 < size and key[heap[m + 1]] < key[heap[m]]:
+                m += 1
+            if key[v] <= key[heap[m]]:
+                break
+            heap[i] = heap[m]
+            where[heap[i]] = i
+            i = m
+        heap[i] = v
+        where[v] = i
+    return top, size
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def _listed(pool, a, b):
+    """Whether b is in a's pool list."""
+    for q in range(pool.shape[1]):
+        if pool[a, q] == b:
+            return True
+    return False
 
 
 @nb.njit(cache=True)
 def pool_graph(c, pool):
     """The undirected graph of the pool lists (-1 pads a row) in compressed rows:
-    node a's edges are adj[start[a]:start[a + 1]] with costs w (an edge listed by both
-    ends appears twice, which Prim does not mind)."""
+    node a's edges are adj[start[a]:start[a + 1]] with costs w, each edge once per end
+    (an edge in both ends' lists is taken from the smaller end's: twice, it doubled
+    Prim's scans for nothing)."""
     n = pool.shape[0]
     start = np.zeros(n + 1, np.int64)
     for a in range(n):
         for q in range(pool.shape[1]):
             b = pool[a, q]
-            if b >= 0:
+            if b >= 0 and not (b < a and _listed(pool, b, a)):
                 start[a + 1] += 1
                 start[b + 1] += 1
     for a in range(n):
@@ -80,7 +95,7 @@ def pool_graph(c, pool):
     for a in range(n):
         for q in range(pool.shape[1]):
             b = pool[a, q]
-            if b >= 0:
+            if b >= 0 and not (b < a and _listed(pool, b, a)):
                 adj[fill[a]], w[fill[a]] = b, c[a, b]
                 adj[fill[b]], w[fill[b]] = a, c[a, b]
                 fill[a] += 1
@@ -89,11 +104,11 @@ def pool_graph(c, pool):
 
 
 @nb.njit(cache=True)
-def tree_scratch(n, m):
-    """Arrays of `min_one_tree`: parent, insertion order, key, in-tree flag, heap keys
-    and nodes (m pushes at most), degree, node 0's two tree neighbours."""
+def tree_scratch(n):
+    """Arrays of `min_one_tree`: parent, insertion order, key, in-tree flag, the heap's
+    nodes and each node's heap index, degree, node 0's two tree neighbours."""
     return (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n), np.empty(n, np.bool_),
-            np.empty(m + n), np.empty(m + n, np.int64), np.empty(n, np.int64), np.empty(2, np.int64))
+            np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(2, np.int64))
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -121,21 +136,18 @@ def min_one_tree(start, adj, w, pi, scratch):
     edges (Held and Karp 1970). Fills `scratch` (`tree_scratch`): parent, the order
     nodes joined the tree (parents first), degrees. Returns the bound, the 1-tree's
     length minus 2 sum(pi), or NO_TREE when the pool graph does not span the nodes."""
-    dad, order, key, in_tree, hk, hv, deg, two = scratch
+    dad, order, key, in_tree, heap, where, deg, two = scratch
     n = pi.shape[0]
     for v in range(n):
-        key[v], in_tree[v], dad[v], deg[v] = 1e300, False, -1, 0
-    key[1] = 0.0
-    size = _heap_push(hk, hv, 0, 0.0, 1)
+        key[v], in_tree[v], dad[v], deg[v], where[v] = 1e300, False, -1, 0, -1
+    key[1], heap[0], where[1], size = 0.0, 1, 0, 1
     joined, length = 0, 0.0
-    while size > 0:
-        k, u, size = _heap_pop(hk, hv, size)
-        if in_tree[u]:
-            continue
+    while size > 0:  # Prim with decrease-key: each node in the heap once
+        u, size = _heap_pop(heap, where, key, size)
         in_tree[u] = True
         order[joined] = u
         joined += 1
-        length += k
+        length += key[u]
         if dad[u] >= 0:
             deg[u] += 1
             deg[dad[u]] += 1
@@ -144,7 +156,12 @@ def min_one_tree(start, adj, w, pi, scratch):
             d = w[e] + pi[u] + pi[v]
             if v != 0 and not in_tree[v] and d < key[v]:
                 key[v], dad[v] = d, u
-                size = _heap_push(hk, hv, size, d, v)
+                if where[v] < 0:
+                    heap[size] = v
+                    size += 1
+                    _sift_up(heap, where, key, size - 1)
+                else:
+                    _sift_up(heap, where, key, where[v])
     d1, d2 = _special_edges(start, adj, w, pi, two)
     if joined < n - 1 or d2 >= 1e300:
         return NO_TREE
@@ -163,7 +180,7 @@ def ascent(start, adj, w, n, upper, iterations):
     pi = np.zeros(n)
     best_pi = pi.copy()
     v_prev = np.zeros(n)
-    scratch = tree_scratch(n, adj.shape[0])
+    scratch = tree_scratch(n)
     deg = scratch[6]
     best = NO_TREE
     f0, f1 = ASCENT_STEP
@@ -217,7 +234,7 @@ def alpha_values(c, pool, pi):
 def _alpha_on_graph(c, pool, start, adj, w, pi):
     """`alpha_values` on the pool's graph (`pool_graph`), already built."""
     n = c.shape[0]
-    scratch = tree_scratch(n, adj.shape[0])
+    scratch = tree_scratch(n)
     dad, order, dad_w, two = scratch[0], scratch[1][: n - 1], scratch[2], scratch[7]
     alpha = np.full(pool.shape, np.inf)
     if min_one_tree(start, adj, w, pi, scratch) == NO_TREE:

@@ -69,11 +69,11 @@ def test_one_tree_bound_stays_below_the_optimum_and_the_ascent_raises_it(seed):
     c = tsp.euclidean_cost(rng.uniform(0, 100, (n, 2)))
     opt = tsp.held_karp(c).cost
     start, adj, w = an.pool_graph(c, full_pool(n))
-    bound0 = an.min_one_tree(start, adj, w, np.zeros(n), an.tree_scratch(n, adj.shape[0]))
+    bound0 = an.min_one_tree(start, adj, w, np.zeros(n), an.tree_scratch(n))
     assert bound0 == pytest.approx(one_tree_length(c), rel=1e-12)
     pi, bound = an.ascent(start, adj, w, n, opt * 1.05, 60)
     assert bound0 - 1e-9 <= bound <= opt + 1e-9
-    again = an.min_one_tree(start, adj, w, pi, an.tree_scratch(n, adj.shape[0]))
+    again = an.min_one_tree(start, adj, w, pi, an.tree_scratch(n))
     assert again == pytest.approx(bound, rel=1e-12)  # the pi returned is the best one's
 
 
@@ -85,7 +85,7 @@ def test_ascent_closes_most_of_the_bound_gap_on_a_large_instance():
     cc, cls = tsp._internal(c, None, True)
     tour = tsp.ils(c, seed=0).cost
     start, adj, w = an.pool_graph(cc, tk._neighbours(cc, cls, an.ALPHA_POOL, 8))
-    bound0 = an.min_one_tree(start, adj, w, np.zeros(400), an.tree_scratch(400, adj.shape[0]))
+    bound0 = an.min_one_tree(start, adj, w, np.zeros(400), an.tree_scratch(400))
     _, bound = an.ascent(start, adj, w, 400, tour, an.ASCENT_ITERATIONS)
     assert bound0 < 0.93 * tour
     assert 0.975 * tour < bound < tour
@@ -120,7 +120,7 @@ def test_candidates_fall_back_to_the_nearest_when_the_pool_graph_is_split():
     c = tsp.euclidean_cost(p)
     pool = np.argsort(c, axis=1)[:, 1:6].astype(np.int64)
     start, adj, w = an.pool_graph(c, pool)
-    assert an.min_one_tree(start, adj, w, np.zeros(40), an.tree_scratch(40, adj.shape[0])) == an.NO_TREE
+    assert an.min_one_tree(start, adj, w, np.zeros(40), an.tree_scratch(40)) == an.NO_TREE
     assert np.isinf(an.alpha_values(c, pool, np.zeros(40))).all()
     out = an.alpha_candidates(c, pool, 100.0, 3, 10)
     assert np.array_equal(out, pool[:, :3])
@@ -190,3 +190,32 @@ def test_wider_candidate_lists_and_fewer_kicks_from_the_wide_size_on():
     assert r.cost == pytest.approx(tsp.tour_cost(np.r_[0, r.order].astype(np.int64), c), rel=1e-12)
     nn = tk._nearest_neighbour_start(c, np.zeros(wide, np.int64))
     assert r.cost < 0.85 * tsp.tour_cost(nn, c)  # a local optimum is far below the greedy tour
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_pool_graph_lists_each_pool_edge_once_per_end_and_prim_finds_its_minimum_tree(seed):
+    # an edge in both ends' pool lists is one edge of the graph (twice it doubled Prim's
+    # scans), and the decrease-key Prim on the sparse graph gives the minimum 1-tree of
+    # the costs restricted to the pool's edges (brute force; penalties included), or
+    # NO_TREE where those edges do not span the nodes
+    rng = np.random.default_rng(30 + seed)
+    n = 40
+    c = tsp.euclidean_cost(rng.uniform(0, 100, (n, 2)))
+    pool = tk._neighbours(c, np.zeros(n, np.int64), 5, 0)
+    start, adj, w = an.pool_graph(c, pool)
+    rows = [list(adj[start[a]:start[a + 1]]) for a in range(n)]
+    edges = {frozenset((a, int(b))) for a in range(n) for b in pool[a] if b >= 0}
+    assert all(len(r) == len(set(r)) for r in rows)
+    assert {frozenset((a, int(b))) for a in range(n) for b in rows[a]} == edges
+    assert sum(len(r) for r in rows) == 2 * len(edges)
+    pi = rng.normal(0, 3, n)
+    d = np.full((n, n), 1e9)  # edges outside the pool: never taken while the pool spans
+    for e in edges:
+        a, b = tuple(e)
+        d[a, b] = d[b, a] = c[a, b] + pi[a] + pi[b]
+    bound = an.min_one_tree(start, adj, w, pi, an.tree_scratch(n))
+    expected = one_tree_length(d) - 2 * pi.sum()
+    if expected > 1e8:  # the pool graph does not span the nodes
+        assert bound == an.NO_TREE
+    else:
+        assert bound == pytest.approx(expected, rel=1e-12)

@@ -49,7 +49,8 @@ def module_name(group: str) -> str:
 
 
 DEPENDS = {"flatness": ("gcs.flatness_flags", "gcs.model.rotor_maps"),
-           "tsp": ("gcs.planning.alpha_nearness", "gcs.planning.tsp_settings")}  # modules a kernel compiles in
+           "tsp": ("gcs.planning.alpha_nearness", "gcs.planning.tsp_settings", "gcs.planning.indexed_heap"),
+           "routes": ("gcs.planning.indexed_heap",)}  # modules a kernel compiles in
 
 
 @functools.cache

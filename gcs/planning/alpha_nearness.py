@@ -19,49 +19,13 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from gcs.planning.indexed_heap import pop as _pop
+from gcs.planning.indexed_heap import sift_up as _sift_up
+
 ALPHA_POOL = 16  # nearest nodes per node among which the candidates are chosen
 ASCENT_ITERATIONS = 50  # 1-trees of the ascent (0.55 ms each at N = 1000; 30 did as well, within noise)
 ASCENT_STEP = (1.0, 0.01)  # Polyak step factor, first and last iteration (geometric)
 NO_TREE = -1e300  # the bound of a pool graph that does not span every node
-
-
-@nb.njit(cache=True, _nrt=False, inline="always")
-def _sift_up(heap, where, key, i):
-    """Move heap[i] up to its place in the binary min-heap of nodes by key; where[v]
-    is node v's heap index."""
-    v = heap[i]
-    while i > 0:
-        p = (i - 1) // 2
-        if key[heap[p]] <= key[v]:
-            break
-        heap[i] = heap[p]
-        where[heap[i]] = i
-        i = p
-    heap[i] = v
-    where[v] = i
-
-
-@nb.njit(cache=True, _nrt=False, inline="always")
-def _heap_pop(heap, where, key, size):
-    """The node of smallest key, and the new size."""
-    top = heap[0]
-    where[top] = -1
-    size -= 1
-    if size > 0:
-        v = heap[size]
-        i = 0
-        while 2 * i + 1 < size:
-            m = 2 * i + 1
-            if m + 1 < size and key[heap[m + 1]] < key[heap[m]]:
-                m += 1
-            if key[v] <= key[heap[m]]:
-                break
-            heap[i] = heap[m]
-            where[heap[i]] = i
-            i = m
-        heap[i] = v
-        where[v] = i
-    return top, size
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
@@ -81,10 +45,12 @@ def pool_graph(c, pool):
     Prim's scans for nothing)."""
     n = pool.shape[0]
     start = np.zeros(n + 1, np.int64)
+    taken = np.zeros(pool.shape, np.bool_)  # the entries that add their edge
     for a in range(n):
         for q in range(pool.shape[1]):
             b = pool[a, q]
             if b >= 0 and not (b < a and _listed(pool, b, a)):
+                taken[a, q] = True
                 start[a + 1] += 1
                 start[b + 1] += 1
     for a in range(n):
@@ -94,8 +60,8 @@ def pool_graph(c, pool):
     w = np.empty(start[n])
     for a in range(n):
         for q in range(pool.shape[1]):
-            b = pool[a, q]
-            if b >= 0 and not (b < a and _listed(pool, b, a)):
+            if taken[a, q]:
+                b = pool[a, q]
                 adj[fill[a]], w[fill[a]] = b, c[a, b]
                 adj[fill[b]], w[fill[b]] = a, c[a, b]
                 fill[a] += 1
@@ -143,7 +109,7 @@ def min_one_tree(start, adj, w, pi, scratch):
     key[1], heap[0], where[1], size = 0.0, 1, 0, 1
     joined, length = 0, 0.0
     while size > 0:  # Prim with decrease-key: each node in the heap once
-        u, size = _heap_pop(heap, where, key, size)
+        u, size = _pop(heap, where, key, size)
         in_tree[u] = True
         order[joined] = u
         joined += 1

@@ -16,47 +16,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from gcs.planning.indexed_heap import pop as _pop
+from gcs.planning.indexed_heap import sift_up as _sift_up
+
 NO_PRED = -9999  # scipy.sparse.csgraph's value for "no predecessor"
-
-
-@njit(cache=True)
-def _sift_up(heap, pos, key, i):
-    v = heap[i]
-    while i > 0:
-        parent = (i - 1) >> 1
-        u = heap[parent]
-        if key[u] <= key[v]:
-            break
-        heap[i] = u
-        pos[u] = i
-        i = parent
-    heap[i] = v
-    pos[v] = i
-
-
-@njit(cache=True)
-def _pop(heap, pos, key, size):
-    """Remove and return the vertex of smallest key; the heap has `size` entries."""
-    top = heap[0]
-    pos[top] = -1
-    size -= 1
-    if size > 0:
-        v = heap[size]
-        i = 0
-        while True:
-            c = 2 * i + 1
-            if c >= size:
-                break
-            if c + 1 < size and key[heap[c + 1]] < key[heap[c]]:
-                c += 1
-            if key[heap[c]] >= key[v]:
-                break
-            heap[i] = heap[c]
-            pos[heap[i]] = i
-            i = c
-        heap[i] = v
-        pos[v] = i
-    return top, size
 
 
 @njit(cache=True)

@@ -303,9 +303,14 @@ def _shuffled_in_classes(rng, cls):
     for k in np.unique(cls[t])[1:]:
         idx = np.nonzero(cls[t] == k)[0]
         t[idx] = rng.permutation(t[idx])
+    return t, _positions(t)
+
+
+def _positions(t):
+    """The inverse of the tour t: pos[t[i]] = i."""
     pos = np.empty_like(t)
     pos[t] = np.arange(t.size)
-    return t, pos
+    return pos
 
 
 def _move_instance(rng, n_points, classes, closed):
@@ -488,8 +493,7 @@ def test_chain_virtual_tour_matches_the_reversals_applied():
     rng = np.random.default_rng(5)
     n = 60
     t = rng.permutation(n).astype(np.int64)
-    pos = np.empty_like(t)
-    pos[t] = np.arange(n)
+    pos = _positions(t)
     ht = np.zeros(tk.SEARCH_STATE_LEN, np.int64)
     real, real_pos = t.copy(), pos.copy()
     spans = [(0, n - 1), (1, 2), (5, 40), (10, 20), (41, 59)] + [tuple(sorted(rng.choice(n, 2, replace=False)))
@@ -584,8 +588,7 @@ def test_on_path_matches_the_cyclic_definition():
     rng = np.random.default_rng(11)
     n = 9
     t = rng.permutation(n).astype(np.int64)
-    pos = np.empty_like(t)
-    pos[t] = np.arange(n)
+    pos = _positions(t)
     for a, x, b in itertools.product(range(n), repeat=3):
         assert tk._on_path(pos, a, x, b, True) == ((pos[x] - pos[a]) % n <= (pos[b] - pos[a]) % n)
         assert tk._on_path(pos, a, x, b, False) == ((pos[a] - pos[x]) % n <= (pos[a] - pos[b]) % n)

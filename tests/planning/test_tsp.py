@@ -85,8 +85,7 @@ def test_segment_orientation_dp_flips_segments():
         r = tsp.ils(c, prio)
         cc, cls = tsp._internal(c, prio, True)
         t = np.array([0] + r.order, np.int64)
-        pos = np.empty_like(t)
-        pos[t] = np.arange(len(t))
+        pos = _positions(t)
         lo, hi = tk._seg_bounds(cls, t)
         starts = [p for p in range(1, len(t)) if lo[p] == p and hi[p] > lo[p]]
         slo, shi = np.array(starts, np.int64), np.array([hi[p] for p in starts], np.int64)
@@ -274,8 +273,7 @@ def test_boundary_move_gain_is_exact_and_keeps_class_order():
     c = tsp.euclidean_cost(rng.uniform(0, 100, (40, 2)))
     cc, cls = tsp._internal(c, list(rng.integers(1, 4, 39)), True)
     t = tsp._initial_sorted(cls)
-    pos = np.empty_like(t)
-    pos[t] = np.arange(40)
+    pos = _positions(t)
     seg_end = tk._seg_bounds(cls, t)[1]
     queue, inq, ht = np.empty(40, np.int64), np.zeros(40, np.bool_), np.array([0, 0, 40, -1], np.int64)
     moved = set()
@@ -476,8 +474,7 @@ def test_lk3_step_optimum_admits_no_improving_2opt_or_segment_swap():
         cls = np.zeros(7, np.int64)
         nbr = np.ascontiguousarray(np.argsort(c + np.diag(np.full(7, np.inf)), axis=1)[:, :6])
         t = np.r_[0, 1 + rng.permutation(6)].astype(np.int64)
-        pos = np.empty_like(t)
-        pos[t] = np.arange(7)
+        pos = _positions(t)
         queue, inq, ht = np.empty(7, np.int64), np.zeros(7, np.bool_), np.zeros(tk.SEARCH_STATE_LEN, np.int64)
         ht[2], ht[3] = 7, -1
         for _round in range(200):
@@ -550,8 +547,7 @@ def test_in_place_moves_match_a_list_reference():
     n = 23
     for _ in range(300):
         t = rng.permutation(n).astype(np.int64)
-        pos = np.empty(n, np.int64)
-        pos[t] = np.arange(n)
+        pos = _positions(t)
         ref = list(t)
         kind = rng.integers(3)
         if kind == 0:

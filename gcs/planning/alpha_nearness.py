@@ -19,8 +19,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from gcs.planning.indexed_heap import lower as _lower
 from gcs.planning.indexed_heap import pop as _pop
-from gcs.planning.indexed_heap import sift_up as _sift_up
 
 ALPHA_POOL = 16  # nearest nodes per node among which the candidates are chosen
 ASCENT_ITERATIONS = 50  # 1-trees of the ascent (0.55 ms each at N = 1000; 30 did as well, within noise)
@@ -106,7 +106,8 @@ def min_one_tree(start, adj, w, pi, scratch):
     n = pi.shape[0]
     for v in range(n):
         key[v], in_tree[v], dad[v], deg[v], where[v] = 1e300, False, -1, 0, -1
-    key[1], heap[0], where[1], size = 0.0, 1, 0, 1
+    key[1] = 0.0
+    size = _lower(heap, where, key, 0, 1)
     joined, length = 0, 0.0
     while size > 0:  # Prim with decrease-key: each node in the heap once
         u, size = _pop(heap, where, key, size)
@@ -122,12 +123,7 @@ def min_one_tree(start, adj, w, pi, scratch):
             d = w[e] + pi[u] + pi[v]
             if v != 0 and not in_tree[v] and d < key[v]:
                 key[v], dad[v] = d, u
-                if where[v] < 0:
-                    heap[size] = v
-                    size += 1
-                    _sift_up(heap, where, key, size - 1)
-                else:
-                    _sift_up(heap, where, key, where[v])
+                size = _lower(heap, where, key, size, v)
     d1, d2 = _special_edges(start, adj, w, pi, two)
     if joined < n - 1 or d2 >= 1e300:
         return NO_TREE

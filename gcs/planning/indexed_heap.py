@@ -30,6 +30,18 @@ def sift_up(heap, pos, key, i):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
+def lower(heap, pos, key, size, v):
+    """After key[v] was set or lowered: push v if it is not in the heap of `size`
+    entries, then move it up to its place. Returns the new size."""
+    if pos[v] < 0:
+        heap[size] = v
+        pos[v] = size
+        size += 1
+    sift_up(heap, pos, key, pos[v])
+    return size
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
 def pop(heap, pos, key, size):
     """Remove the node of smallest key from the heap of `size` entries; returns it and
     the new size."""

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from gcs.planning.indexed_heap import lower as _lower
 from gcs.planning.indexed_heap import pop as _pop
-from gcs.planning.indexed_heap import sift_up as _sift_up
 
 NO_PRED = -9999  # scipy.sparse.csgraph's value for "no predecessor"
 
@@ -40,9 +40,7 @@ def _from_source(W, s, rank, dist, pred, alt, heap, pos, hidden):
             dist[t] = 0.0
         elif np.isfinite(W[s, t]):
             pred[t] = s
-            heap[size] = t
-            _sift_up(heap, pos, dist, size)
-            size += 1
+            size = _lower(heap, pos, dist, size, t)
         else:
             hidden[n_hidden] = t
             n_hidden += 1
@@ -63,11 +61,7 @@ def _from_source(W, s, rank, dist, pred, alt, heap, pos, hidden):
                 alt[t] = dist[t]
                 dist[t] = nd
                 pred[t] = v
-                if pos[t] < 0:
-                    heap[size] = t
-                    pos[t] = size
-                    size += 1
-                _sift_up(heap, pos, dist, pos[t])
+                size = _lower(heap, pos, dist, size, t)
             elif nd < alt[t] and t != v:  # W[v, v] = 0 is no second way
                 alt[t] = nd
         since_compact += 1

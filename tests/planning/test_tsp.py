@@ -616,8 +616,7 @@ def _check_lk3_tabu(t, pos, cc, nbr, ht, t1, t2):
     case, closes, t3, t4, t5, t6, _ = tk._lk3_level(t, pos, cc, nbr, t1, t2, cc[t1, t2], ht, 0, 1)
     if case == 0:
         return set()
-    added = [(t2, t3)] + ([(t4, t5)] if case > 1 else [])
-    removed = [(t3, t4)] + ([(t5, t6)] if case > 1 else [])
+    added, removed = _lk3_move_edges(case, t2, t3, t4, t5, t6)
     for edge, forbid_adding in [(e, True) for e in added] + [(e, False) for e in removed]:
         n_add, n_rem = (0, 2) if forbid_adding else (1, 1)
         at = tk.LK3_REMOVED + 2 if forbid_adding else tk.LK3_ADDED
@@ -626,8 +625,15 @@ def _check_lk3_tabu(t, pos, cc, nbr, ht, t1, t2):
         assert again[2:6] != (t3, t4, t5, t6)
         if again[0] == 0:
             continue
-        a3, a4, a5, a6 = again[2:6]
-        made_added = {frozenset((t2, a3))} | ({frozenset((a4, a5))} if again[0] > 1 else set())
-        made_removed = {frozenset((a3, a4))} | ({frozenset((a5, a6))} if again[0] > 1 else set())
+        made = _lk3_move_edges(again[0], t2, *again[2:6])
+        made_added, made_removed = (set(map(frozenset, edges)) for edges in made)
         assert frozenset(edge) not in (made_added if forbid_adding else made_removed)
     return {(case > 1, bool(closes))}
+
+
+def _lk3_move_edges(case, t2, t3, t4, t5, t6):
+    """The edges a `_lk3_level` move of `case` adds and removes (a 2-opt move, case 1:
+    one of each)."""
+    if case == 1:
+        return [(t2, t3)], [(t3, t4)]
+    return [(t2, t3), (t4, t5)], [(t3, t4), (t5, t6)]
